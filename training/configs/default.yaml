@@ -12,6 +12,8 @@ model: {}
 samples:
   stride: 10            # steps between two t_now of one target
   cache_dir: null       # featurized-sample cache on disk (null: in memory)
+  mirror: false         # also train on every training scenario mirrored across y = 0
+                        # (datasets/augment.py; validation is never mirrored)
 
 train:
   epochs: 16
@@ -23,6 +25,7 @@ train:
   threads: 1           # torch intra-op threads per training process; with a worker on a 2-core
                        # machine, 2 oversubscribe the cores and a step gets several times slower
   max_steps: null       # stop after this many optimizer steps (smoke tests)
+  samples_per_epoch: null  # draw this many windows at random each epoch (null: all of them)
   grad_clip: null
   log_every: 20         # steps between TensorBoard step scalars
   progress: true        # tqdm bars
@@ -39,3 +42,5 @@ eval:
 
 out_dir: runs/default
 resume: null            # checkpoint path, or "auto" for out_dir/checkpoint_last.pt
+init_from: null         # start from these weights (.pt checkpoint or .safetensors) with a fresh
+                        # optimizer and schedule (fine-tuning); the model config must match

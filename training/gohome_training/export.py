@@ -2,6 +2,7 @@
 
     gohome-export --checkpoint runs/x/checkpoint_last.pt --out model.safetensors
     gohome-export --random-seed 0 --model channels=16 --out tiny.safetensors --golden tiny.golden.json
+    gohome-export --checkpoint runs/x/checkpoint_last.pt --set sampler_radius=1.4 top_k=16 --out model.safetensors
 
 The file's __metadata__ holds "format_version" ("1") and "gohome_config" (JSON with every
 gohome::ModelConfig key), as docs/architecture.md specifies; tensors are float32, contiguous.
@@ -33,6 +34,22 @@ from .modules.gohome import GOHOME, greedy_sample
 
 FORMAT_VERSION = str(_core.FORMAT_VERSION)
 GOLDEN_FORMAT = "gohome-golden-1"
+
+
+# Config keys that change inference only (no tensor shape): chosen on validation after training.
+INFERENCE_KEYS = frozenset({"sampler_radius", "top_k"})
+
+
+def with_settings(model: GOHOME, settings: Mapping) -> GOHOME:
+    """The same weights under a config with some INFERENCE_KEYS changed (validated by C++)."""
+    bad = set(settings) - INFERENCE_KEYS
+    if bad:
+        raise ValueError(f"not inference settings: {sorted(bad)} (allowed: {sorted(INFERENCE_KEYS)})")
+    cfg = dict(model.cfg)
+    cfg.update(settings)
+    out = GOHOME(model_config(cfg))
+    out.load_state_dict(model.state_dict())
+    return out.eval() if not model.training else out
 
 
 def export_weights(model: GOHOME, path: str) -> None:
@@ -203,6 +220,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     src.add_argument("--checkpoint", help="training checkpoint (gohome-train)")
     src.add_argument("--random-seed", type=int, help="export an untrained model (torch init)")
     p.add_argument("--model", nargs="*", default=[], help="with --random-seed: ModelConfig key=value")
+    p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", dest="settings",
+                   help=f"inference settings chosen after training, written into the file's config "
+                        f"(only {', '.join(sorted(INFERENCE_KEYS))})")
     p.add_argument("--out", required=True, help="weights file (.safetensors)")
     p.add_argument("--golden", help="also write a golden-vector JSON file")
     p.add_argument("--golden-scene", default="synthetic:scenes=1,seed=0,layouts=intersection4",
@@ -210,16 +230,24 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--golden-sample", type=int, default=0)
     args = p.parse_args(argv)
 
+    import yaml
     if args.checkpoint:
         model = load_checkpoint(args.checkpoint)
     else:
-        import yaml
         overrides = {}
         for item in args.model:
             k, _, v = item.partition("=")
             overrides[k] = yaml.safe_load(v)
         torch.manual_seed(args.random_seed)
         model = GOHOME(model_config(overrides))
+    if args.settings:
+        settings = {}
+        for item in args.settings:
+            k, sep, v = item.partition("=")
+            if not sep or k not in INFERENCE_KEYS:
+                p.error(f"--set {item!r}: expected KEY=VALUE with KEY one of {sorted(INFERENCE_KEYS)}")
+            settings[k] = yaml.safe_load(v)
+        model = with_settings(model, settings)
     export_weights(model, args.out)
     # Read back through the C++ reader: the file is only done when the core accepts it.
     _core.Model(_core.WeightsFile.load(args.out))

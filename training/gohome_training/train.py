@@ -155,11 +155,27 @@ def evaluate(model: GOHOME, loader, loss_fn: GohomeLoss, max_samples: int, miss_
     return metrics
 
 
+def _init_weights(model: GOHOME, path: str, mcfg: Mapping) -> None:
+    """Starts from the weights of a checkpoint (.pt) or an exported .safetensors file, with a
+    fresh optimizer and schedule (fine-tuning); the model config must be the same."""
+    from .export import load_checkpoint, load_weights
+    source = load_weights(path) if path.endswith(".safetensors") else load_checkpoint(path)
+    other = dict(source.cfg)
+    diff = {k: (other.get(k), v) for k, v in mcfg.items() if other.get(k) != v}
+    if diff:
+        raise ValueError(f"init_from {path}: model config differs (key: (file, run)): {diff}")
+    model.load_state_dict(source.state_dict())
+
+
 # ---- training --------------------------------------------------------------------------------
 def build_datasets(cfg: Mapping, mcfg: Mapping, progress: bool):
     stride = int(cfg["samples"]["stride"])
     cache_dir = cfg["samples"].get("cache_dir")
-    train_samples = enumerate_samples(load_source(cfg["data"]), mcfg, stride=stride)
+    scenarios = load_source(cfg["data"])
+    if cfg["samples"].get("mirror"):
+        from .datasets.augment import with_mirrored
+        scenarios = with_mirrored(scenarios)  # training only: validation stays as recorded
+    train_samples = enumerate_samples(scenarios, mcfg, stride=stride)
     train = SampleDataset(train_samples, mcfg, cache_dir=cache_dir, progress=progress).prepare()
     val = None
     if cfg.get("val_data"):
@@ -189,6 +205,14 @@ def run(cfg: Mapping, datasets=None) -> dict:
         sampler = torch.utils.data.distributed.DistributedSampler(
             train_ds, num_replicas=world, rank=rank, shuffle=True, seed=int(cfg["seed"]))
     generator = torch.Generator().manual_seed(int(cfg["seed"]))
+    per_epoch = tcfg.get("samples_per_epoch")
+    if per_epoch:
+        if world > 1:
+            raise ValueError("train.samples_per_epoch is not supported with several processes")
+        # A fresh random subset of the windows every epoch (without repeats inside one epoch).
+        sampler = torch.utils.data.RandomSampler(train_ds, replacement=False,
+                                                 num_samples=min(int(per_epoch), len(train_ds)),
+                                                 generator=generator)
     workers = int(tcfg["num_workers"])
     loader = torch.utils.data.DataLoader(
         train_ds, batch_size=int(tcfg["batch_size"]), shuffle=sampler is None, sampler=sampler,
@@ -211,6 +235,8 @@ def run(cfg: Mapping, datasets=None) -> dict:
         optimizer, milestones=[int(m) for m in tcfg["lr_milestones"]], gamma=float(tcfg["lr_gamma"]))
 
     start_epoch, global_step = 0, 0
+    if cfg.get("init_from"):
+        _init_weights(model, str(cfg["init_from"]), mcfg)
     resume = cfg.get("resume")
     if resume == "auto":
         resume = str(out_dir / "checkpoint_last.pt") if (out_dir / "checkpoint_last.pt").exists() else None
@@ -233,7 +259,7 @@ def run(cfg: Mapping, datasets=None) -> dict:
     history = []
     epochs = int(tcfg["epochs"])
     for epoch in range(start_epoch, epochs):
-        if sampler is not None:
+        if hasattr(sampler, "set_epoch"):  # DistributedSampler
             sampler.set_epoch(epoch)
         sums: Dict[str, float] = {}
         n = 0

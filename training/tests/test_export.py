@@ -61,3 +61,20 @@ def test_cli_writes_weights_and_golden(tmp_path):
     assert len(g["end_points"]) >= 1
     assert np.asarray(g["trajectories"]).shape == (len(g["end_points"]), g["config"]["future_steps"], 2)
     assert len(g["heatmap"]["support"]) == len(g["heatmap"]["values"]) > 0
+
+
+def test_cli_set_writes_inference_settings(tmp_path):
+    base = tmp_path / "base.safetensors"
+    tuned = tmp_path / "tuned.safetensors"
+    assert export_main(["--random-seed", "3", "--model", "channels=16", "--out", str(base)]) == 0
+    assert export_main(["--random-seed", "3", "--model", "channels=16", "--set", "sampler_radius=1.4",
+                        "top_k=12", "--out", str(tuned)]) == 0
+    a, b = _core.WeightsFile.load(str(base)), _core.WeightsFile.load(str(tuned))
+    ca, cb = json.loads(a.config.to_json()), json.loads(b.config.to_json())
+    assert cb["sampler_radius"] == 1.4 and cb["top_k"] == 12
+    assert {k: v for k, v in ca.items() if k not in ("sampler_radius", "top_k")} == \
+        {k: v for k, v in cb.items() if k not in ("sampler_radius", "top_k")}
+    ta, tb = a.tensors(), b.tensors()
+    assert all(np.array_equal(ta[k], tb[k]) for k in ta)
+    with pytest.raises(SystemExit):
+        export_main(["--random-seed", "3", "--set", "channels=8", "--out", str(tmp_path / "x.safetensors")])

@@ -54,3 +54,25 @@ def test_checkpoint_resume_and_tensorboard(tmp_path, small_dataset):
     assert [l["epoch"] for l in lines] == [1, 2]
     assert {"train/loss", "val/loss", "val/MR6", "val/minFDE6", "val/lane_recall"} <= set(lines[1])
     assert list((tmp_path / "tb").glob("events.out.tfevents.*"))
+
+
+def test_samples_per_epoch_and_init_from(tmp_path, small_dataset):
+    import torch
+    first = tmp_path / "first"
+    cfg = small_train_cfg(first, "train.epochs=1", "train.samples_per_epoch=16")
+    summary = run(cfg, datasets=(small_dataset, None))
+    assert len(small_dataset) > 16
+    assert summary["global_step"] == 2  # 16 random windows in batches of 8
+    # Fine-tuning start: with lr 0 the weights stay those of init_from.
+    second = tmp_path / "second"
+    cfg2 = small_train_cfg(second, "train.epochs=1", "train.max_steps=1", "train.lr=0.0",
+                           f"init_from={first / 'checkpoint_last.pt'}")
+    run(cfg2, datasets=(small_dataset, None))
+    a = torch.load(first / "checkpoint_last.pt", weights_only=False)["model"]
+    b = torch.load(second / "checkpoint_last.pt", weights_only=False)["model"]
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+    # A different model config is refused, naming the key.
+    cfg3 = small_train_cfg(tmp_path / "third", "train.max_steps=1", f"init_from={first / 'checkpoint_last.pt'}")
+    cfg3["model"]["channels"] = 8
+    with pytest.raises(ValueError, match="channels"):
+        run(cfg3, datasets=(small_dataset, None))
