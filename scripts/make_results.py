@@ -181,6 +181,26 @@ def main() -> int:
         rows.append((name, evaluate(predict_all(BaselineBackend(kind, int(cfg.future_steps)), scenarios, spec,
                                                 classes), scenarios, [1, 6], args.stride)))
 
+    # A city no training data comes from (Argoverse 2, Austin): the scenarios with a future.
+    av2_dirs = sorted(p for p in (data_root() / "av2").glob("*") if p.is_dir())
+    av2_rows, av2_count = [], 0
+    if av2_dirs:
+        from gohome_training.datasets.registry import load
+        from dataclasses import replace
+        av2, _ = load("av2", av2_dirs)
+        # Every vehicle with a full history and future, not only AV2's focal and scored tracks.
+        av2 = [replace(sc, target_ids=[]) for sc in av2]
+        backends = [(f"GOHOME C++ `{m.name}`", CppBackend([m], [])) for m in args.models]
+        if len(args.models) > 1:
+            backends.append((f"ensemble of {len(args.models)} (C++)", CppBackend(args.models, [1.0] * len(args.models))))
+        backends += [(name, BaselineBackend(kind, int(cfg.future_steps)))
+                     for kind, name in (("cv", "constant velocity"), ("lane", "lane following"))]
+        for name, backend in backends:
+            preds = predict_all(backend, av2, spec, classes)
+            av2_count = max(av2_count, len(preds))
+            if preds:
+                av2_rows.append((name, evaluate(preds, av2, [1, 6], args.stride)))
+
     img = args.out.parent / "img"
     curves = plot_curves(args.runs, img / "training_curves.png")
     heat = plot_heatmaps(args.models[0], scenarios, spec, classes, img / "heatmaps_val.png")
@@ -203,6 +223,14 @@ def main() -> int:
         table(rows),
         "",
     ]
+    if av2_rows:
+        text += ["## A city never seen in training: Argoverse 2", "",
+                 f"The AV2 scenarios with a ground-truth future in `../shared/data/av2` "
+                 f"({', '.join(p.name[:8] for p in av2_dirs)}; test-split scenarios without a future "
+                 f"are skipped), {av2_count} targets: every vehicle with a full 1 s history and 3 s "
+                 "future at the scenario's current time (4.9 s), scored on the model's horizon (AV2's own task is 5 s + 6 s). Far too few "
+                 "targets for a conclusion; it shows the model runs on a new map format and city.", "",
+                 table(av2_rows), ""]
     if curves:
         text += ["## Training curves", "", "![training curves](img/training_curves.png)", ""]
     if heat:
