@@ -20,8 +20,9 @@ add_custom_command(OUTPUT ${GOHOME_TEST_WEIGHTS}
 set(GOHOME_TEST_INPUTS ${GOHOME_TEST_WEIGHTS})
 
 # Each rostest uses its own LCM port (PLATFORM pitfall 8) and --no-bond nodelet loads (pitfall 6).
+# predict_rate: the timer mode; lcm_subscriber: scripts/lcm_example_subscriber.py on a live predictor.
 set(GOHOME_ROSTEST_DEPS gohome_ros predictor_node gohome_lcm_types)
-foreach(t nodelet_and_node bad_input lcm_mirror)
+foreach(t nodelet_and_node bad_input lcm_mirror predict_rate lcm_subscriber)
   add_rostest(test/ros/${t}.test ARGS weights:=${GOHOME_TEST_WEIGHTS} DEPENDENCIES ${GOHOME_ROSTEST_DEPS})
 endforeach()
 
@@ -33,6 +34,9 @@ if(TARGET gohome_generate)
     DEPENDS gohome_generate
     COMMENT "synthetic scenario for the regression rostest")
   list(APPEND GOHOME_TEST_INPUTS ${GOHOME_TEST_SCENARIO}/scenario.osm)
+  # The network predictor runs the bundled models/gohome_interaction.safetensors (fixed in the
+  # launch file; its output is compared with test/ros/golden/regression.json, re-recorded by
+  # scripts/record_golden.sh); the random weights only give the physics predictor its config.
   add_rostest(test/ros/regression.test
     ARGS weights:=${GOHOME_TEST_WEIGHTS} scenario:=${GOHOME_TEST_SCENARIO}
     DEPENDENCIES ${GOHOME_ROSTEST_DEPS})

@@ -5,7 +5,11 @@ The Python types (package gohome_lcm) are generated from lcm_types/gohome_predic
 lcm-gen --python at build time into the devel space, which scripts/env.sh puts on PYTHONPATH;
 the `lcm` wheel in .venv does the transport.
 
-  python3 scripts/lcm_example_subscriber.py [--url URL] [--channel CH] [--count N]
+  python3 scripts/lcm_example_subscriber.py [--url URL] [--channel CH] [--count N] [--timeout S]
+
+Prints one line per message and one per object to stdout; "listening on URL channel CH" goes to
+stderr once it is subscribed (tests wait for it). Exit status 0 after --count messages, 1 after
+--timeout seconds without one.
 """
 import argparse
 import sys
@@ -37,6 +41,7 @@ def main():
         sys.stdout.flush()
 
     lc.subscribe(args.channel, on_message)
+    print(f"listening on {args.url} channel {args.channel}", file=sys.stderr, flush=True)
     while args.count == 0 or seen[0] < args.count:
         if args.timeout > 0:
             if lc.handle_timeout(int(args.timeout * 1000)) == 0:

@@ -87,16 +87,27 @@ class RosoutCollector:
 
 
 class Recorder:
-    """Keeps every message of a topic."""
+    """Keeps every message of a topic. With set_ack(topic), it also publishes a std_msgs/Header
+    with each message's stamp once the message is kept: scenario_player's lockstep can wait on
+    that (the player then goes on only once the test itself has the message)."""
 
     def __init__(self, topic, cls):
         self.lock = threading.Lock()
         self.msgs = []
-        self.sub = rospy.Subscriber(topic, cls, self._cb, queue_size=100)
+        self.ack = None
+        # A large buff_size: rospy reads big messages (predictions are ~100 kB) much faster.
+        self.sub = rospy.Subscriber(topic, cls, self._cb, queue_size=100, buff_size=1 << 24)
+
+    def set_ack(self, topic):
+        from std_msgs.msg import Header
+        self.ack = rospy.Publisher(topic, Header, queue_size=100)
 
     def _cb(self, m):
         with self.lock:
             self.msgs.append(m)
+        if self.ack is not None:
+            from std_msgs.msg import Header
+            self.ack.publish(Header(stamp=m.header.stamp))
 
     def wait_count(self, n, timeout=10.0):
         end = time.time() + timeout
@@ -144,3 +155,49 @@ def check_prediction_structure(tc, msg, K, dt, frame):
                 tc.assertAlmostEqual((ps.header.stamp - msg.header.stamp).to_sec(), (i + 1) * dt,
                                      places=5)
                 tc.assertTrue(math.isfinite(ps.pose.position.x) and math.isfinite(ps.pose.position.y))
+
+
+def model_config(path):
+    """The gohome::ModelConfig stored in a safetensors weights file (its __metadata__)."""
+    import json
+    import struct
+    with open(path, "rb") as f:
+        (n,) = struct.unpack("<Q", f.read(8))
+        header = json.loads(f.read(n))
+    return json.loads(header["__metadata__"]["gohome_config"])
+
+
+def sha256(path):
+    import hashlib
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+class LogCounter:
+    """Counts the /rosout lines (not /rosout_agg: each line once) that contain `text`. Unlike
+    RosoutCollector it keeps identical lines: a line logged once per message is counted per message."""
+
+    def __init__(self, text):
+        self.text = text
+        self.cond = threading.Condition()
+        self.count = 0
+        rospy.Subscriber("/rosout", Log, self._cb, queue_size=1000)
+
+    def _cb(self, m):
+        if self.text in m.msg:
+            with self.cond:
+                self.count += 1
+                self.cond.notify_all()
+
+    def wait_count(self, n, timeout=10.0):
+        end = time.time() + timeout
+        with self.cond:
+            while self.count < n and not rospy.is_shutdown():
+                left = end - time.time()
+                if left <= 0:
+                    break
+                self.cond.wait(min(left, 0.1))
+            return self.count >= n
