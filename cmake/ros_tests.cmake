@@ -43,4 +43,35 @@ if(TARGET gohome_generate)
 else()
   message(WARNING "gohome_generate is not built: the ROS regression rostest is not registered")
 endif()
+
+# realdata: the bundled model on a validation slice of the real INTERACTION EP0 recording. The
+# data is licensed and never copied into the project: $GOHOME_DATA, else ../shared/data beside the
+# source (the rule of training/gohome_training/datasets/splits.py data_root()), resolved here, at
+# configure time. Without it the test is still registered: its launch then starts only the test
+# node, which skips ("SKIPPED: real data not found at <path>"). Re-run cmake when the data moves.
+if(NOT "$ENV{GOHOME_DATA}" STREQUAL "")
+  set(GOHOME_REAL_DATA "$ENV{GOHOME_DATA}")
+else()
+  get_filename_component(_gohome_src_real "${CMAKE_CURRENT_SOURCE_DIR}" REALPATH)
+  get_filename_component(GOHOME_REAL_DATA "${_gohome_src_real}/../shared/data" ABSOLUTE)
+endif()
+if(EXISTS "${GOHOME_REAL_DATA}/interaction/recorded_trackfiles/DR_USA_Intersection_EP0/vehicle_tracks_000.csv"
+   AND EXISTS "${GOHOME_REAL_DATA}/interaction/maps/DR_USA_Intersection_EP0.osm")
+  set(GOHOME_REAL_DATA_FOUND true)
+else()
+  set(GOHOME_REAL_DATA_FOUND false)
+  message(STATUS "gohome: real data not found at ${GOHOME_REAL_DATA} (set GOHOME_DATA): "
+                 "the realdata rostest will skip")
+endif()
+add_rostest(test/ros/realdata.test
+  ARGS data:=${GOHOME_REAL_DATA} data_found:=${GOHOME_REAL_DATA_FOUND}
+  DEPENDENCIES ${GOHOME_ROSTEST_DEPS})
+# rosunit reports a skipped unittest as passed: let ctest show the skip ("Skipped", not failed)
+# from the line the test logs. The ctest name is catkin's (it carries the args): find it.
+get_directory_property(_gohome_tests TESTS)
+foreach(_t IN LISTS _gohome_tests)
+  if(_t MATCHES "rostest_realdata")
+    set_tests_properties(${_t} PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED: real data not found at")
+  endif()
+endforeach()
 add_custom_target(gohome_ros_test_data ALL DEPENDS ${GOHOME_TEST_INPUTS})
