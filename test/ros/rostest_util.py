@@ -201,3 +201,30 @@ class LogCounter:
                     break
                 self.cond.wait(min(left, 0.1))
             return self.count >= n
+
+
+class PredictorInputs:
+    """What a test drives a predictor with: latched /map, /tracks and a static transform
+    map -> odom (x, y, yaw), sent at once."""
+
+    def __init__(self, odom=(0.0, 0.0, 0.0)):
+        import tf2_ros
+        from geometry_msgs.msg import TransformStamped
+        self.map_pub = rospy.Publisher("/map", LaneletMap, queue_size=1, latch=True)
+        self.tracks_pub = rospy.Publisher("/tracks", TrackedObjectArray, queue_size=10)
+        self.tf = tf2_ros.StaticTransformBroadcaster()
+        t = TransformStamped()
+        t.header.frame_id, t.child_frame_id = "map", "odom"
+        t.transform.translation.x, t.transform.translation.y = float(odom[0]), float(odom[1])
+        t.transform.rotation.z, t.transform.rotation.w = math.sin(odom[2] / 2), math.cos(odom[2] / 2)
+        self.tf.sendTransform(t)
+
+
+def wait_player_finished(player, timeout=200.0):
+    """True once the scenario player `player` (node name) set ~finished, within `timeout` s."""
+    deadline = time.time() + timeout
+    while time.time() < deadline and not rospy.is_shutdown():
+        if rospy.get_param(player + "/finished", False):
+            return True
+        time.sleep(0.1)
+    return bool(rospy.get_param(player + "/finished", False))

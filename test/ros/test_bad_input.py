@@ -8,14 +8,12 @@ import unittest
 
 import rospy
 import rostest
-import tf2_ros
-from geometry_msgs.msg import TransformStamped
 
 sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))
-from rostest_util import (Recorder, RosoutCollector, check_prediction_structure, obj,  # noqa: E402
+from rostest_util import (PredictorInputs, Recorder, RosoutCollector, check_prediction_structure, obj,  # noqa: E402
                           straight_road_map, tracks, wait_connections)
 
-from gohome.msg import LaneletMap, PredictionArray, TrackedObjectArray  # noqa: E402
+from gohome.msg import LaneletMap, PredictionArray  # noqa: E402
 
 # odom in map: translated and rotated, so an untransformed object would sit off the road.
 ODOM_X, ODOM_Y, ODOM_YAW = 40.0, -25.0, 0.6
@@ -39,14 +37,8 @@ class BadInput(unittest.TestCase):
         self.dt = rospy.get_param("~dt")
         self.log = RosoutCollector()
         self.preds = Recorder("/predictions", PredictionArray)
-        self.map_pub = rospy.Publisher("/map", LaneletMap, queue_size=1, latch=True)
-        self.tracks_pub = rospy.Publisher("/tracks", TrackedObjectArray, queue_size=10)
-        self.tf = tf2_ros.StaticTransformBroadcaster()
-        t = TransformStamped()
-        t.header.frame_id, t.child_frame_id = "map", "odom"
-        t.transform.translation.x, t.transform.translation.y = ODOM_X, ODOM_Y
-        t.transform.rotation.z, t.transform.rotation.w = math.sin(ODOM_YAW / 2), math.cos(ODOM_YAW / 2)
-        self.tf.sendTransform(t)
+        self.inputs = PredictorInputs((ODOM_X, ODOM_Y, ODOM_YAW))
+        self.map_pub, self.tracks_pub = self.inputs.map_pub, self.inputs.tracks_pub
         self.x = 0.0
         self.assertTrue(wait_connections(self.tracks_pub), "the predictor never subscribed /tracks")
 

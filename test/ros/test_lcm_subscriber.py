@@ -3,25 +3,21 @@
 prints what the predictor publishes: per ROS message (matched by seq) the stamp, frame and
 number of objects, and per object its id, class, number of modes, network/fallback (with the
 reason) and the most likely mode's end point and probability; it exits 0 after N messages."""
-import math
 import os
 import re
 import subprocess
 import sys
 import threading
-import time
 import unittest
 
 import rospy
 import rostest
-import tf2_ros
-from geometry_msgs.msg import TransformStamped
 
 HERE = os.path.dirname(os.path.realpath(__file__))
 sys.path.insert(0, HERE)
-from rostest_util import Recorder, RosoutCollector, obj, straight_road_map, tracks, wait_connections  # noqa: E402
+from rostest_util import PredictorInputs, Recorder, RosoutCollector, obj, straight_road_map, tracks, wait_connections  # noqa: E402
 
-from gohome.msg import LaneletMap, PredictionArray, TrackedObjectArray  # noqa: E402
+from gohome.msg import PredictionArray  # noqa: E402
 
 SUBSCRIBER = os.path.join(HERE, "..", "..", "scripts", "lcm_example_subscriber.py")
 N = 6
@@ -49,13 +45,8 @@ class LcmSubscriber(unittest.TestCase):
             self.assertTrue(listening.wait(20.0), f"the subscriber never said it listens: {err_lines}")
             log = RosoutCollector()
             preds = Recorder("/predictions", PredictionArray)
-            map_pub = rospy.Publisher("/map", LaneletMap, queue_size=1, latch=True)
-            tracks_pub = rospy.Publisher("/tracks", TrackedObjectArray, queue_size=10)
-            tf = tf2_ros.StaticTransformBroadcaster()
-            t = TransformStamped()
-            t.header.frame_id, t.child_frame_id = "map", "odom"
-            t.transform.rotation.w = 1.0
-            tf.sendTransform(t)
+            inputs = PredictorInputs()
+            map_pub, tracks_pub = inputs.map_pub, inputs.tracks_pub
             self.assertTrue(wait_connections(tracks_pub), "the predictor never subscribed /tracks")
             map_pub.publish(straight_road_map(source="lcm subscriber road"))
             self.assertTrue(log.wait_for("map 'lcm subscriber road'", 10.0), "the predictor never took the map")

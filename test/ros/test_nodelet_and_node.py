@@ -7,16 +7,14 @@ import unittest
 
 import rospy
 import rostest
-import tf2_ros
-from geometry_msgs.msg import TransformStamped
 from std_msgs.msg import Float64
 from visualization_msgs.msg import Marker, MarkerArray
 
 sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))
-from rostest_util import (Recorder, check_prediction_structure, obj, straight_road_map,  # noqa: E402
+from rostest_util import (PredictorInputs, Recorder, check_prediction_structure, obj, straight_road_map,  # noqa: E402
                           tracks, wait_connections)
 
-from gohome.msg import LaneletMap, PredictionArray, TrackedObjectArray  # noqa: E402
+from gohome.msg import PredictionArray  # noqa: E402
 
 
 class NodeletAndNode(unittest.TestCase):
@@ -25,14 +23,8 @@ class NodeletAndNode(unittest.TestCase):
         rec = {ns: Recorder(f"/{ns}/predictions", PredictionArray) for ns in ("nodelet", "node")}
         markers = Recorder("/nodelet/predictions/markers", MarkerArray)
         ms = Recorder("/node/predictions/processing_time", Float64)
-        map_pub = rospy.Publisher("/map", LaneletMap, queue_size=1, latch=True)
-        tracks_pub = rospy.Publisher("/tracks", TrackedObjectArray, queue_size=10)
-        tfb = tf2_ros.StaticTransformBroadcaster()
-        t = TransformStamped()
-        t.header.frame_id, t.child_frame_id = "map", "odom"
-        t.transform.translation.x = 3.0
-        t.transform.rotation.w = 1.0
-        tfb.sendTransform(t)
+        inputs = PredictorInputs((3.0, 0.0, 0.0))
+        map_pub, tracks_pub = inputs.map_pub, inputs.tracks_pub
         self.assertTrue(wait_connections(tracks_pub, 2), "both predictors should subscribe /tracks")
         map_pub.publish(straight_road_map())
         time.sleep(1.0)

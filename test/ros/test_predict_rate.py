@@ -23,15 +23,13 @@ import unittest
 
 import rospy
 import rostest
-import tf2_ros
-from geometry_msgs.msg import TransformStamped
 from rosgraph_msgs.msg import Clock
 
 sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))
-from rostest_util import (LogCounter, Recorder, RosoutCollector, obj, straight_road_map,  # noqa: E402
+from rostest_util import (PredictorInputs, LogCounter, Recorder, RosoutCollector, obj, straight_road_map,  # noqa: E402
                           tracks)
 
-from gohome.msg import LaneletMap, PredictionArray, TrackedObjectArray  # noqa: E402
+from gohome.msg import PredictionArray  # noqa: E402
 
 T_START = 100.0   # sim s of the first tracks message
 STEPS = 40        # tracks messages: 3.9 s of sim time
@@ -53,13 +51,8 @@ class PredictRate(unittest.TestCase):
         self.processed = LogCounter(f"object {MARKER} has a non-finite position")
         self.preds = Recorder("/predictions", PredictionArray)
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10)
-        self.map_pub = rospy.Publisher("/map", LaneletMap, queue_size=1, latch=True)
-        self.tracks_pub = rospy.Publisher("/tracks", TrackedObjectArray, queue_size=10)
-        self.tf = tf2_ros.StaticTransformBroadcaster()
-        t = TransformStamped()
-        t.header.frame_id, t.child_frame_id = "map", "odom"
-        t.transform.rotation.w = 1.0
-        self.tf.sendTransform(t)
+        self.inputs = PredictorInputs()
+        self.map_pub, self.tracks_pub = self.inputs.map_pub, self.inputs.tracks_pub
 
     def clock(self, t):
         self.clock_pub.publish(Clock(clock=rospy.Time.from_sec(t)))

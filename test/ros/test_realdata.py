@@ -34,7 +34,7 @@ HERE = os.path.dirname(os.path.realpath(__file__))
 sys.path.insert(0, HERE)
 sys.path.insert(0, os.path.join(HERE, "..", "..", "scripts"))
 import gohome_ros_io as io  # noqa: E402
-from rostest_util import Recorder, check_prediction_structure, model_config  # noqa: E402
+from rostest_util import wait_player_finished, Recorder, check_prediction_structure, model_config  # noqa: E402
 
 from gohome.msg import PredictionArray  # noqa: E402
 
@@ -109,12 +109,7 @@ class RealData(unittest.TestCase):
         if not cls.rec.sub.get_num_connections():
             raise AssertionError("/network/predictions has no publisher after 60 s (predictor not started?)")
         cls.rec.set_ack("~ack/network")
-        deadline = time.time() + 200
-        while time.time() < deadline and not rospy.is_shutdown():
-            if rospy.get_param(PLAYER + "/finished", False):
-                break
-            time.sleep(0.1)
-        cls.finished = rospy.get_param(PLAYER + "/finished", False)
+        cls.finished = wait_player_finished(PLAYER, 200.0)
         end = time.time() + 20   # our subscription may lag the player's by a few messages
         while time.time() < end and len(cls.scenario_msgs()) < len(cls.times):
             time.sleep(0.05)

@@ -39,7 +39,7 @@ HERE = os.path.dirname(os.path.realpath(__file__))
 sys.path.insert(0, HERE)
 sys.path.insert(0, os.path.join(HERE, "..", "..", "scripts"))
 import gohome_ros_io as io  # noqa: E402
-from rostest_util import (Recorder, RosoutCollector, check_prediction_structure,  # noqa: E402
+from rostest_util import (wait_player_finished, Recorder, RosoutCollector, check_prediction_structure,  # noqa: E402
                           model_config, sha256)
 
 from gohome.msg import PredictionArray  # noqa: E402
@@ -100,12 +100,7 @@ class Regression(unittest.TestCase):
                 raise AssertionError(f"/{ns}/predictions has no publisher after 60 s (predictor not started?)")
             r.set_ack(f"~ack/{ns}")
         # The player says when it is done (~finished); its lockstep waited for both predictors.
-        deadline = time.time() + 200
-        while time.time() < deadline and not rospy.is_shutdown():
-            if rospy.get_param(PLAYER + "/finished", False):
-                break
-            time.sleep(0.1)
-        cls.finished = rospy.get_param(PLAYER + "/finished", False)
+        cls.finished = wait_player_finished(PLAYER, 200.0)
         want = cls.loops * len(cls.times)
         for r in cls.rec.values():   # our own subscriptions may lag the player's by a few messages
             end = time.time() + 20
