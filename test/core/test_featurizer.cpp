@@ -11,6 +11,9 @@
 #include "gohome/featurizer.hpp"
 #include "gohome/lane_graph.hpp"
 
+#include "allocation_counter.hpp"
+#include "scene_helpers.hpp"
+
 using gohome::Agent;
 using gohome::AgentState;
 using gohome::Features;
@@ -21,29 +24,11 @@ using gohome::ModelConfig;
 using gohome::RasterCells;
 using gohome::Vec2;
 
-// Counts heap allocations made through operator new while `g_counting` is set (std::vector and
-// friends; Eigen matrices use malloc and are checked through their data pointers instead).
-static std::atomic<bool> g_counting{false};
-static std::atomic<long> g_allocations{0};
-void* operator new(std::size_t n) {
-  if (g_counting) ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-
 namespace {
 
 using Pairs = std::vector<std::pair<int, int>>;
 
-Lanelet straight(int64_t id, Vec2 a, Vec2 b, double width) {
-  Lanelet l;
-  l.id = id;
-  l.centerline = {a, b};
-  l.width = width;
-  return l;
-}
+using gohome_test::straight;
 
 // An agent moving with constant world velocity (vx, vy) and yaw, sampled every dt on [t0, t1].
 Agent track(int64_t id, Vec2 p0, Vec2 v, double yaw, double t0, double t1, double dt) {

@@ -9,6 +9,8 @@
 #include "gohome/config.hpp"
 #include "gohome/lane_graph.hpp"
 
+#include "scene_helpers.hpp"
+
 using gohome::Lanelet;
 using gohome::LaneGraph;
 using gohome::ModelConfig;
@@ -16,13 +18,7 @@ using gohome::Vec2;
 
 namespace {
 
-Lanelet straight(int64_t id, Vec2 a, Vec2 b, double width) {
-  Lanelet l;
-  l.id = id;
-  l.centerline = {a, b};
-  l.width = width;
-  return l;
-}
+using gohome_test::straight;
 
 size_t count_containing(const std::vector<std::string>& warnings, const std::string& a, const std::string& b = "") {
   return std::count_if(warnings.begin(), warnings.end(), [&](const std::string& w) {

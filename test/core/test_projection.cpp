@@ -11,6 +11,8 @@
 #include "gohome/lane_graph.hpp"
 #include "gohome/projection.hpp"
 
+#include "allocation_counter.hpp"
+
 using gohome::Agent;
 using gohome::AgentState;
 using gohome::Features;
@@ -21,16 +23,6 @@ using gohome::ModelConfig;
 using gohome::RasterCells;
 using gohome::SparseImage;
 using gohome::Vec2;
-
-static std::atomic<bool> g_counting{false};
-static std::atomic<long> g_allocations{0};
-void* operator new(std::size_t n) {
-  if (g_counting) ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace {
 
