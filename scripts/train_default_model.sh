@@ -35,8 +35,10 @@ if [[ -z "${TOP_K:-}" || -z "${RADIUS:-}" ]]; then
   read -r TOP_K RADIUS < <(python - "$out/tuning.json" <<'EOF'
 import json, sys
 rows = json.load(open(sys.argv[1]))
-# INTERACTION minFDE6 decides (the project's target); MR6 breaks ties.
-best = min(rows, key=lambda r: (round(r["interaction"]["minFDE"], 3), r["interaction"]["MR"]))
+# The project's targets are on INTERACTION: the lowest minFDE6 among the settings with MR6 <= 5 %
+# (all settings if none reaches it).
+ok = [r for r in rows if r["interaction"]["MR"] <= 0.05] or rows
+best = min(ok, key=lambda r: (round(r["interaction"]["minFDE"], 3), r["interaction"]["MR"]))
 print(best["top_k"], best["radius"])
 EOF
   )

@@ -4,7 +4,7 @@ training data): end-point minFDE and miss rate at K modes for each pair, per dat
 
     source scripts/env.sh
     python scripts/tune_sampler.py --models models/gohome_interaction.safetensors \
-        [--top-k 12 16 20 24] [--radius 1.0 1.4 1.8 2.2 2.6] [--stride 10] [--out docs/tuning.md]
+        [--top-k 12 16 20 24] [--radius 0.8 1.0 1.2 1.4 1.8 2.2] [--stride 10] [--out docs/tuning.md]
 
 Several --models: heatmaps averaged with equal weights (the ensemble), as the C++ Predictor does.
 Only end points are scored (the trajectory completion does not depend on these settings).
@@ -35,7 +35,7 @@ def main() -> int:
     ap.add_argument("--models", nargs="+", type=Path,
                     default=[ROOT / "models" / "gohome_interaction.safetensors"])
     ap.add_argument("--top-k", nargs="+", type=int, default=[12, 16, 20, 24])
-    ap.add_argument("--radius", nargs="+", type=float, default=[1.0, 1.4, 1.8, 2.2, 2.6])
+    ap.add_argument("--radius", nargs="+", type=float, default=[0.8, 1.0, 1.2, 1.4, 1.8, 2.2])
     ap.add_argument("--stride", type=int, default=10, help="steps between validation windows")
     ap.add_argument("--miss", type=float, default=2.0, help="miss threshold (m)")
     ap.add_argument("--out", type=Path, default=None, help="markdown table (default: print only)")

@@ -41,13 +41,13 @@ from gohome.msg import PredictionArray  # noqa: E402
 PLAYER = "/scenario_player"
 PREDICT_CLASSES = {"vehicle", "car", "truck", "bus", "motorcycle"}  # as config/predictor.yaml
 # Bounds of the network (mean minADE / minFDE over K = 6 modes, 3 s horizon) on the slice
-# 144 .. 164 s, about 1.5x the values measured with the PRELIMINARY bundled model
-# (models/gohome_interaction.safetensors of 2026-12-14): minADE 0.534 m, minFDE 1.208 m over
-# n = 959 predictions (lockstep: the same on every run); constant velocity on the same
-# predictions: ADE 1.406 m, FDE 3.811 m. They are upper bounds: the better model that replaces
-# the preliminary one passes them too; a worse one fails here and must be reviewed (then measure
-# again and move the bounds). For comparison, docs/results.md on the whole EP0 validation range
-# (one window every 10 steps, n = 148): minADE 0.55 m, minFDE 1.28 m; constant velocity FDE 3.7 m.
+# 144 .. 164 s, set at about 1.5x the values measured with the preliminary bundled model of
+# 2026-12-14 (minADE 0.534 m, minFDE 1.208 m over n = 959 predictions, lockstep: the same on every
+# run). The fine-tuned model that replaced it measures minADE 0.510 m, minFDE 1.164 m; constant
+# velocity on the same predictions: ADE 1.406 m, FDE 3.811 m. A worse model fails here and must be
+# reviewed (then measure again and move the bounds). For comparison, docs/results.md on the whole
+# EP0 validation range (one window every 10 steps, n = 148): minADE 0.50 m, minFDE 1.16 m;
+# constant velocity FDE 3.7 m.
 NETWORK_MEAN_MIN_ADE = 0.80
 NETWORK_MEAN_MIN_FDE = 1.80
 MIN_PREDICTIONS = 800      # with a full history and future; measured 959
