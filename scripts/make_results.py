@@ -71,7 +71,8 @@ def plot_curves(run_dirs: Sequence[Path], out: Path) -> bool:
         return False
     for ax, title in zip(axes, ("total loss", "heatmap focal loss", "val minFDE6 (m)")):
         ax.set_title(title)
-        ax.set_xlabel("epoch")
+        ax.set_xlabel("epoch of the run")
+        ax.set_yscale("log")   # the first epoch is orders of magnitude above the rest
         ax.legend(fontsize=7)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -232,7 +233,11 @@ def main() -> int:
                  "targets for a conclusion; it shows the model runs on a new map format and city.", "",
                  table(av2_rows), ""]
     if curves:
-        text += ["## Training curves", "", "![training curves](img/training_curves.png)", ""]
+        text += ["## Training curves", "",
+                 "Per run, log scale. Each fine-tuning run (finetune_s*) starts from the end of "
+                 "stage1 (docs/training.md); the validation minFDE6 here is on the first "
+                 "300 validation windows at the training default settings, so it is noisier than the "
+                 "tables above.", "", "![training curves](img/training_curves.png)", ""]
     if heat:
         text += ["## Heatmap examples (validation)", "",
                  "Log-scale heatmap, history (cyan), ground truth (green), the K trajectories (white, "
