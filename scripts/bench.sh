@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Runs the pipeline benchmark (bench_pipeline) and prints its per-stage table.
 #   scripts/bench.sh [PATH_TO_bench_pipeline] [bench_pipeline options...]
-# Without a path the binary of the catkin workspace (.ws) is used. `make bench` calls this with
-# scripts/env.sh sourced. Results of a run are recorded in docs/benchmarks.md.
+# Without a path the binary of the catkin workspace (.ws) is used. Without --weights it runs the
+# bundled models/gohome_interaction.safetensors (its config: top_k, radius) when present.
+# `make bench` calls this with scripts/env.sh sourced. Results of a run are recorded in
+# docs/benchmarks.md.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bin=""
@@ -24,4 +26,7 @@ if [ -z "$bin" ]; then
 fi
 echo "[bench] $bin"
 echo "[bench] machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//')"
-exec "$bin" "$@"
+weights=()
+bundled="$root/models/gohome_interaction.safetensors"
+if [[ " $* " != *" --weights "* && -f "$bundled" ]]; then weights=(--weights "$bundled"); fi
+exec "$bin" "${weights[@]}" "$@"
