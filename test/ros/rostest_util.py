@@ -228,3 +228,31 @@ def wait_player_finished(player, timeout=200.0):
             return True
         time.sleep(0.1)
     return bool(rospy.get_param(player + "/finished", False))
+
+
+def stamp_key(offset, t):
+    """The nanosecond stamp scenario_player gives scenario time t (the same computation)."""
+    return rospy.Time.from_sec(offset + t).to_nsec()
+
+
+def predicted_classes(predictor="/network/predictor"):
+    """The classes the predictor predicts: its own ~predict_classes (config/predictor.yaml)."""
+    return frozenset(rospy.get_param(predictor + "/predict_classes"))
+
+
+def ids_of_classes(states, classes):
+    """Sorted ids of the (track, index) states (gohome_ros_io.states_at) whose class is in classes."""
+    return sorted(int(tr.id) for tr, _ in states if tr.cls in classes)
+
+
+def connect_then_ack(recorders, timeout=60.0):
+    """Waits until every Recorder of {ns: Recorder} has a publisher, then advertises its
+    acknowledgements on ~ack/<ns>. A lockstep player waits on those, so advertising only once
+    connected means no prediction is missed at the start (a slow start of the test under load)."""
+    deadline = time.time() + timeout
+    while time.time() < deadline and not all(r.sub.get_num_connections() for r in recorders.values()):
+        time.sleep(0.05)
+    for ns, r in recorders.items():
+        if not r.sub.get_num_connections():
+            raise AssertionError(f"/{ns}/predictions has no publisher after {timeout:.0f} s (predictor not started?)")
+        r.set_ack(f"~ack/{ns}")

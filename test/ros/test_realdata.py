@@ -34,12 +34,13 @@ HERE = os.path.dirname(os.path.realpath(__file__))
 sys.path.insert(0, HERE)
 sys.path.insert(0, os.path.join(HERE, "..", "..", "scripts"))
 import gohome_ros_io as io  # noqa: E402
-from rostest_util import wait_player_finished, Recorder, check_prediction_structure, model_config  # noqa: E402
+from rostest_util import (Recorder, check_prediction_structure, connect_then_ack,  # noqa: E402
+                          ids_of_classes, model_config, predicted_classes, stamp_key,
+                          wait_player_finished)
 
 from gohome.msg import PredictionArray  # noqa: E402
 
 PLAYER = "/scenario_player"
-PREDICT_CLASSES = {"vehicle", "car", "truck", "bus", "motorcycle"}  # as config/predictor.yaml
 # Bounds of the network (mean minADE / minFDE over K = 6 modes, 3 s horizon) on the slice
 # 144 .. 164 s, set at about 1.5x the values measured with the preliminary bundled model of
 # 2026-12-14 (minADE 0.534 m, minFDE 1.208 m over n = 959 predictions, lockstep: the same on every
@@ -52,11 +53,6 @@ NETWORK_MEAN_MIN_ADE = 0.80
 NETWORK_MEAN_MIN_FDE = 1.80
 MIN_PREDICTIONS = 800      # with a full history and future; measured 959
 MIN_NETWORK_SHARE = 0.9    # of those, predicted by the network (not the fallback); measured 1.0
-
-
-def stamp_key(offset, t):
-    """The nanosecond stamp the player gives scenario time t (the same computation)."""
-    return rospy.Time.from_sec(offset + t).to_nsec()
 
 
 class RealData(unittest.TestCase):
@@ -89,6 +85,7 @@ class RealData(unittest.TestCase):
         if not os.path.exists(weights):
             raise AssertionError(f"bundled weights {weights} missing")
         cls.cfg = model_config(weights)
+        cls.classes = predicted_classes("/network/predictor")
         cls.scenario, _ = io.load_scenario(cls.tracks_file)
         cls.dt = float(cls.scenario.dt)
         # The steps the player plays (its own rule for ~t_start / ~t_end).
@@ -101,14 +98,7 @@ class RealData(unittest.TestCase):
                 cls.gt[(int(tr.id), cls.step(tr.t[i]))] = (tr.xy[i].astype(float), float(tr.yaw[i]),
                                                           float(np.linalg.norm(tr.vxy[i])))
         cls.rec = Recorder("/network/predictions", PredictionArray)
-        # The player waits on our acknowledgements: advertise them only once our subscription is
-        # connected, or the first predictions would be missed.
-        deadline = time.time() + 60
-        while time.time() < deadline and not cls.rec.sub.get_num_connections():
-            time.sleep(0.05)
-        if not cls.rec.sub.get_num_connections():
-            raise AssertionError("/network/predictions has no publisher after 60 s (predictor not started?)")
-        cls.rec.set_ack("~ack/network")
+        connect_then_ack({"network": cls.rec})   # the player waits on our acknowledgements
         cls.finished = wait_player_finished(PLAYER, 200.0)
         end = time.time() + 20   # our subscription may lag the player's by a few messages
         while time.time() < end and len(cls.scenario_msgs()) < len(cls.times):
@@ -137,7 +127,7 @@ class RealData(unittest.TestCase):
             self.skipTest(self.skip_reason)
 
     def expected_ids(self, t):
-        return sorted(int(tr.id) for tr, _ in io.states_at(self.scenario, t) if tr.cls in PREDICT_CLASSES)
+        return ids_of_classes(io.states_at(self.scenario, t), self.classes)
 
     # --- lockstep and structure -------------------------------------------------------------
 

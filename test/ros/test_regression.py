@@ -39,8 +39,9 @@ HERE = os.path.dirname(os.path.realpath(__file__))
 sys.path.insert(0, HERE)
 sys.path.insert(0, os.path.join(HERE, "..", "..", "scripts"))
 import gohome_ros_io as io  # noqa: E402
-from rostest_util import (wait_player_finished, Recorder, RosoutCollector, check_prediction_structure,  # noqa: E402
-                          model_config, sha256)
+from rostest_util import (Recorder, RosoutCollector, check_prediction_structure,  # noqa: E402
+                          connect_then_ack, ids_of_classes, model_config, predicted_classes,
+                          sha256, stamp_key, wait_player_finished)
 
 from gohome.msg import PredictionArray  # noqa: E402
 
@@ -66,12 +67,6 @@ GOLDEN_TOL_M = 1e-3
 GOLDEN_TOL_P = 1e-5
 GOLDEN_POSE_STEP = 10   # the golden file keeps every 10th pose of each mode (1 s apart), the end included
 LOOP_TOL = 1e-6         # m and probability: second loop against the first
-PREDICT_CLASSES = {"vehicle", "car", "truck", "bus", "motorcycle"}  # as config/predictor.yaml
-
-
-def stamp_key(offset, t):
-    """The nanosecond stamp the player gives scenario time t (the same computation)."""
-    return rospy.Time.from_sec(offset + t).to_nsec()
 
 
 class Regression(unittest.TestCase):
@@ -89,18 +84,11 @@ class Regression(unittest.TestCase):
             if not os.path.exists(w):
                 raise AssertionError(f"{ns} predictor weights {w} missing (the network runs the bundled model)")
         cls.cfg = {ns: model_config(w) for ns, w in cls.weights.items()}
+        cls.classes = predicted_classes("/network/predictor")
         cls.log = RosoutCollector()
         cls.rec = {ns: Recorder(f"/{ns}/predictions", PredictionArray) for ns in ("network", "physics")}
-        # The player's lockstep waits on our acknowledgements (regression.test), so it starts only
-        # once we advertise them: only after our own subscriptions are connected, or we would
-        # miss the first predictions (a slow start of this node under load).
-        deadline = time.time() + 60
-        while time.time() < deadline and not all(r.sub.get_num_connections() for r in cls.rec.values()):
-            time.sleep(0.05)
-        for ns, r in cls.rec.items():
-            if not r.sub.get_num_connections():
-                raise AssertionError(f"/{ns}/predictions has no publisher after 60 s (predictor not started?)")
-            r.set_ack(f"~ack/{ns}")
+        # The player's lockstep waits on our acknowledgements (regression.test).
+        connect_then_ack(cls.rec)
         # The player says when it is done (~finished); its lockstep waited for both predictors.
         cls.finished = wait_player_finished(PLAYER, 200.0)
         want = cls.loops * len(cls.times)
@@ -141,7 +129,7 @@ class Regression(unittest.TestCase):
         return None
 
     def expected_ids(self, t):
-        return sorted(int(tr.id) for tr, _ in io.states_at(self.scenario, t) if tr.cls in PREDICT_CLASSES)
+        return ids_of_classes(io.states_at(self.scenario, t), self.classes)
 
     # --- lockstep -------------------------------------------------------------------------
 
