@@ -49,7 +49,7 @@ def with_settings(model: GOHOME, settings: Mapping) -> GOHOME:
     cfg.update(settings)
     out = GOHOME(model_config(cfg))
     out.load_state_dict(model.state_dict())
-    return out.eval() if not model.training else out
+    return out.train(model.training)
 
 
 def export_weights(model: GOHOME, path: str) -> None:
