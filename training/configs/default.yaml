@@ -24,6 +24,8 @@ train:
   num_workers: 1       # DataLoader worker processes (a batch takes ~0.1 s to load: one keeps up)
   threads: 1           # torch intra-op threads per training process; with a worker on a 2-core
                        # machine, 2 oversubscribe the cores and a step gets several times slower
+  device: cpu           # cpu, cuda, cuda:N, or auto (cuda when torch sees a GPU, else cpu);
+                        # cuda trains in one process (torchrun/DDP stays on CPU with gloo)
   max_steps: null       # stop after this many optimizer steps (smoke tests)
   samples_per_epoch: null  # draw this many windows at random each epoch (null: all of them)
   grad_clip: null

@@ -2,6 +2,7 @@
 
     gohome-train [--config training/configs/default.yaml] [key=value ...]
     torchrun --nproc_per_node 2 -m gohome_training.train train.batch_size=16   # DDP, gloo, CPU
+    gohome-train train.device=cuda ...                                           # one GPU
 
 Adam, lr halved at the configured epochs; tqdm; a checkpoint per epoch (resume=auto picks up
 out_dir/checkpoint_last.pt); TensorBoard scalars per epoch in out_dir/tb and a metrics.jsonl.
@@ -92,6 +93,40 @@ def _worker_init(worker_id: int) -> None:
     random.seed(s)
 
 
+def resolve_device(name: str, world: int = 1) -> torch.device:
+    """train.device: "cpu", "cuda", "cuda:N", or "auto" (the first GPU when torch sees one)."""
+    name = str(name).strip().lower()
+    if name == "auto":
+        name = "cuda" if torch.cuda.is_available() else "cpu"
+    try:
+        device = torch.device(name)
+    except RuntimeError as e:
+        raise ValueError(f"train.device={name!r}: expected cpu, cuda, cuda:N or auto ({e})") from None
+    if device.type not in ("cpu", "cuda"):
+        raise ValueError(f"train.device={name!r}: only cpu and cuda are supported")
+    if device.type == "cuda":
+        if not torch.cuda.is_available():
+            raise RuntimeError(f"train.device={name!r}, but torch sees no CUDA device (torch "
+                               f"{torch.__version__}, CUDA build {torch.version.cuda}); use "
+                               "train.device=cpu or auto")
+        if device.index is not None and device.index >= torch.cuda.device_count():
+            raise RuntimeError(f"train.device={name!r}: only {torch.cuda.device_count()} CUDA "
+                               "device(s) visible")
+        if world > 1:
+            raise ValueError("train.device=cuda supports one process; several processes "
+                             "(torchrun) train on CPU with gloo")
+    return device
+
+
+def to_device(batch: Mapping[str, object], device: torch.device) -> Dict[str, object]:
+    """Moves a collated batch (tensors and lists of tensors, e.g. edges) to device."""
+    if device.type == "cpu":
+        return dict(batch)
+    move = lambda v: v.to(device, non_blocking=True)  # noqa: E731
+    return {k: (move(v) if torch.is_tensor(v) else [move(t) for t in v] if isinstance(v, list) else v)
+            for k, v in batch.items()}
+
+
 class TrainStep(nn.Module):
     """Forward + completion + loss in one module, so DDP synchronises every gradient."""
 
@@ -118,29 +153,31 @@ def _dist_info():
 
 @torch.no_grad()
 def evaluate(model: GOHOME, loader, loss_fn: GohomeLoss, max_samples: int, miss_threshold: float,
-             num_modes: int, radius: float) -> Dict[str, float]:
+             num_modes: int, radius: float, device: torch.device = torch.device("cpu")) -> Dict[str, float]:
     """Validation losses (true top-k, no forcing) and sampler metrics on up to max_samples."""
     model.eval()
     sums: Dict[str, float] = {}
     n_batches = 0
     fde, miss, recall = [], [], []
-    for batch in loader:
+    for cpu_batch in loader:
+        batch = to_device(cpu_batch, device)
         out = model(batch)
         traj = model.complete(batch["target_hist"], batch["gt_future"][:, -1:]).squeeze(1)
         losses = loss_fn(out, batch, traj)
         for k, v in losses.items():
             sums[k] = sums.get(k, 0.0) + float(v)
         n_batches += 1
-        heat = out["heatmap"].numpy()
+        heat = out["heatmap"].cpu().numpy()
+        top_lanes = out["top_lanes"].cpu()
         for i in range(heat.shape[0]):
-            pos = batch["lane_positive"][i] > 0
+            pos = cpu_batch["lane_positive"][i] > 0
             if pos.any():
-                top = out["top_lanes"][i]
+                top = top_lanes[i]
                 recall.append(float(pos[top[top >= 0]].any()))
             if len(fde) >= max_samples:
                 continue
             ends = greedy_sample(heat[i], model.grid, num_modes, radius)
-            gt = batch["gt_future"][i, -1].numpy().astype(np.float64)
+            gt = cpu_batch["gt_future"][i, -1].numpy().astype(np.float64)
             d = min((math.hypot(e["x"] - gt[0], e["y"] - gt[1]) for e in ends), default=float("inf"))
             fde.append(d)
             miss.append(float(d > miss_threshold))
@@ -190,6 +227,7 @@ def run(cfg: Mapping, datasets=None) -> dict:
     tcfg, lcfg = cfg["train"], cfg["loss"]
     if tcfg.get("threads"):
         torch.set_num_threads(int(tcfg["threads"]))
+    device = resolve_device(tcfg.get("device", "cpu"), world)
     seed_everything(int(cfg["seed"]) + rank)
     mcfg = model_config(cfg.get("model"))
     out_dir = Path(cfg["out_dir"])
@@ -217,7 +255,7 @@ def run(cfg: Mapping, datasets=None) -> dict:
     loader = torch.utils.data.DataLoader(
         train_ds, batch_size=int(tcfg["batch_size"]), shuffle=sampler is None, sampler=sampler,
         num_workers=workers, collate_fn=collate, generator=generator, worker_init_fn=_worker_init,
-        persistent_workers=workers > 0, drop_last=False)
+        persistent_workers=workers > 0, drop_last=False, pin_memory=device.type == "cuda")
     val_loader = None
     if val_ds is not None and len(val_ds) and rank == 0:
         val_loader = torch.utils.data.DataLoader(val_ds, batch_size=int(tcfg["batch_size"]),
@@ -227,7 +265,7 @@ def run(cfg: Mapping, datasets=None) -> dict:
     model = GOHOME(mcfg)
     loss_fn = GohomeLoss(model.grid, sigma=float(lcfg["heatmap_sigma"]),
                          lane_weight=float(lcfg["lane_weight"]), traj_weight=float(lcfg["traj_weight"]))
-    step_module: nn.Module = TrainStep(model, loss_fn, bool(lcfg["force_positive_lanes"]))
+    step_module: nn.Module = TrainStep(model, loss_fn, bool(lcfg["force_positive_lanes"])).to(device)
     if world > 1:
         step_module = nn.parallel.DistributedDataParallel(step_module, find_unused_parameters=True)
     optimizer = torch.optim.Adam(model.parameters(), lr=float(tcfg["lr"]))
@@ -266,7 +304,7 @@ def run(cfg: Mapping, datasets=None) -> dict:
         t0 = time.time()
         bar = tqdm(loader, desc=f"epoch {epoch + 1}/{epochs}", disable=not progress, leave=False)
         for batch in bar:
-            losses, _ = step_module(batch)
+            losses, _ = step_module(to_device(batch, device))
             optimizer.zero_grad(set_to_none=True)
             losses["loss"].backward()
             if tcfg.get("grad_clip"):
@@ -293,7 +331,7 @@ def run(cfg: Mapping, datasets=None) -> dict:
                 ecfg = cfg.get("eval", {})
                 val = evaluate(model, val_loader, loss_fn, int(ecfg.get("max_samples", 200)),
                                float(ecfg.get("miss_threshold", 2.0)), int(mcfg["num_modes"]),
-                               float(mcfg["sampler_radius"]))
+                               float(mcfg["sampler_radius"]), device)
                 metrics.update({f"val/{k}": v for k, v in val.items()})
             for k, v in metrics.items():
                 writer.add_scalar(k, v, epoch + 1)
@@ -313,7 +351,7 @@ def run(cfg: Mapping, datasets=None) -> dict:
             break
     if writer is not None:
         writer.close()
-    summary = dict(rank=rank, world=world, global_step=global_step, step_losses=step_losses,
+    summary = dict(rank=rank, world=world, device=str(device), global_step=global_step, step_losses=step_losses,
                    step_components=step_components, history=history, checkpoint=str(out_dir / "checkpoint_last.pt"),
                    train_samples=len(train_ds))
     if rank == 0:

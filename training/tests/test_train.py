@@ -76,3 +76,54 @@ def test_samples_per_epoch_and_init_from(tmp_path, small_dataset):
     cfg3["model"]["channels"] = 8
     with pytest.raises(ValueError, match="channels"):
         run(cfg3, datasets=(small_dataset, None))
+
+
+def test_device_choice(monkeypatch):
+    import torch
+    from gohome_training.train import resolve_device
+    assert resolve_device("cpu") == torch.device("cpu")
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    assert resolve_device("auto") == torch.device("cpu")
+    with pytest.raises(RuntimeError, match="no CUDA device"):
+        resolve_device("cuda")
+    with pytest.raises(ValueError, match="expected cpu, cuda"):
+        resolve_device("gpu0")
+    with pytest.raises(ValueError, match="only cpu and cuda"):
+        resolve_device("meta")
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: True)
+    monkeypatch.setattr(torch.cuda, "device_count", lambda: 1)
+    assert resolve_device("auto") == torch.device("cuda")
+    with pytest.raises(RuntimeError, match="only 1 CUDA"):
+        resolve_device("cuda:1")
+    with pytest.raises(ValueError, match="one process"):
+        resolve_device("cuda", world=2)
+    # The run refuses an unusable device before it loads any data.
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    with pytest.raises(RuntimeError, match="no CUDA device"):
+        run(load_config(None, ["train.device=cuda", "data=synthetic:scenes=1"]))
+
+
+def test_to_device_moves_every_tensor(small_dataset):
+    # "meta" stands in for a GPU here: it shows that nothing in a batch (the edge lists included)
+    # stays behind on the CPU.
+    import torch
+    from gohome_training.data import collate
+    from gohome_training.train import to_device
+    batch = collate([small_dataset[i] for i in range(3)])
+    moved = to_device(batch, torch.device("meta"))
+    assert moved.keys() == batch.keys()
+    flat = [t for v in moved.values() for t in (v if isinstance(v, list) else [v])]
+    assert flat and all(t.device.type == "meta" for t in flat)
+    assert all(a.shape == b.shape for a, b in zip(flat, [t for v in batch.values()
+                                                           for t in (v if isinstance(v, list) else [v])]))
+
+
+@pytest.mark.skipif(not __import__("torch").cuda.is_available(), reason="no CUDA device")
+def test_cuda_step_matches_cpu(tmp_path, small_dataset):
+    # The same first step on CPU and GPU: equal losses up to float reassociation.
+    cpu = run(small_train_cfg(tmp_path / "cpu", "train.max_steps=1", "train.epochs=1"),
+              datasets=(small_dataset, None))
+    gpu = run(small_train_cfg(tmp_path / "gpu", "train.max_steps=1", "train.epochs=1", "train.device=cuda"),
+              datasets=(small_dataset, None))
+    assert gpu["device"].startswith("cuda")
+    assert gpu["step_losses"][0] == pytest.approx(cpu["step_losses"][0], rel=1e-4)
