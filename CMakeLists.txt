@@ -49,12 +49,14 @@ foreach(src ${GOHOME_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} gohome_core)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src/tools)  # cli.hpp
 endforeach()
 file(GLOB GOHOME_TOOL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/tools/*.cpp)
 foreach(src ${GOHOME_TOOL_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} gohome_core)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src/tools)  # cli.hpp
 endforeach()
 
 # ---- Python bindings: the module lands inside training/gohome_training --------------------
@@ -75,6 +77,11 @@ if(GOHOME_BUILD_TESTS)
     # One ctest entry per executable; gtest XML for catkin_test_results.
     add_test(NAME ${name} COMMAND ${name} --gtest_output=xml:${CMAKE_BINARY_DIR}/test_results/gohome/gtest-${name}.xml)
   endforeach()
+  # The tools refuse malformed numbers (cli.hpp) instead of reading them as 0.
+  add_test(NAME tools_reject_bad_numbers COMMAND ${CMAKE_COMMAND}
+           -DGENERATE=$<TARGET_FILE:gohome_generate> -DBENCH=$<TARGET_FILE:bench_pipeline>
+           -DDEMO=$<TARGET_FILE:gohome_predict_demo> -DRANDOM_WEIGHTS=$<TARGET_FILE:gohome_random_weights>
+           -DOUT=${CMAKE_BINARY_DIR}/tools_cli_test -P ${PROJECT_SOURCE_DIR}/test/tools_cli.cmake)
   if(GOHOME_WITH_ROS)
     include(cmake/ros_tests.cmake OPTIONAL)
   endif()

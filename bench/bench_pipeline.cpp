@@ -16,8 +16,6 @@
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
 #include <Eigen/Core>
 
 #include "gohome/errors.hpp"
@@ -28,6 +26,8 @@
 #include "gohome/sampler.hpp"
 #include "gohome/synthetic.hpp"
 #include "gohome/weights.hpp"
+
+#include "cli.hpp"
 
 namespace {
 
@@ -88,29 +88,21 @@ int main(int argc, char** argv) {
   int reps = 20;
   unsigned seed = 1;
   std::string sizes_arg = "2x1:10,3x3:40,6x6:64";
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "bench_pipeline: %s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
+  cli::Args args("bench_pipeline", argc, argv);
+  while (args.next()) {
+    if (args.help()) {
       usage();
       return 0;
-    } else if (a == "--weights") {
-      weights_path = value();
-    } else if (a == "--reps") {
-      reps = std::max(1, std::atoi(value().c_str()));
-    } else if (a == "--seed") {
-      seed = static_cast<unsigned>(std::atoi(value().c_str()));
-    } else if (a == "--sizes") {
-      sizes_arg = value();
+    } else if (args.flag() == "--weights") {
+      weights_path = args.value();
+    } else if (args.flag() == "--reps") {
+      reps = static_cast<int>(args.integer(1, 1000000));
+    } else if (args.flag() == "--seed") {
+      seed = static_cast<unsigned>(args.integer(0, 4294967295LL));
+    } else if (args.flag() == "--sizes") {
+      sizes_arg = args.value();
     } else {
-      std::fprintf(stderr, "bench_pipeline: unknown argument '%s' (see --help)\n", a.c_str());
-      return 2;
+      args.unknown();
     }
   }
   try {
@@ -118,11 +110,7 @@ int main(int argc, char** argv) {
     const auto sizes = parse_sizes(sizes_arg);
     std::string temp_file;
     if (weights_path.empty()) {
-      temp_file = (std::filesystem::temp_directory_path() /
-                   ("gohome_bench_" + std::to_string(::getpid()) + ".safetensors")).string();
-      const ModelConfig cfg;
-      WeightsFile::save(temp_file, cfg, Model::random_tensors(cfg, seed));
-      weights_path = temp_file;
+      weights_path = temp_file = cli::write_random_weights("gohome_bench", seed);
       std::printf("weights: RANDOM (default config, seed %u)\n", seed);
     } else {
       std::printf("weights: %s\n", weights_path.c_str());

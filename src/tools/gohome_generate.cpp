@@ -3,10 +3,13 @@
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
+#include <limits>
 #include <string>
 
 #include "gohome/errors.hpp"
 #include "gohome/synthetic.hpp"
+
+#include "cli.hpp"
 
 namespace {
 
@@ -30,23 +33,19 @@ const char* kUsage =
     "  --out-dir DIR     output folder, created if missing (required)\n"
     "  --help            this text\n";
 
-[[noreturn]] void usage_error(const std::string& msg) {
-  std::fprintf(stderr, "gohome_generate: %s\n\n%s", msg.c_str(), kUsage);
-  std::exit(2);
-}
-
-double to_double(const std::string& flag, const std::string& v) {
+// "BXxBY" of --grid, e.g. 3x2.
+void parse_grid(gohome::cli::Args& args, int& bx, int& by) {
+  const std::string v = args.value();
+  const size_t x = v.find('x');
   char* end = nullptr;
-  const double x = std::strtod(v.c_str(), &end);
-  if (v.empty() || *end != '\0') usage_error(flag + " expects a number, got '" + v + "'");
-  return x;
-}
-
-long long to_int(const std::string& flag, const std::string& v) {
-  char* end = nullptr;
-  const long long x = std::strtoll(v.c_str(), &end, 10);
-  if (v.empty() || *end != '\0') usage_error(flag + " expects an integer, got '" + v + "'");
-  return x;
+  if (x != std::string::npos) {
+    bx = static_cast<int>(std::strtol(v.substr(0, x).c_str(), &end, 10));
+    if (x > 0 && *end == '\0') {
+      by = static_cast<int>(std::strtol(v.substr(x + 1).c_str(), &end, 10));
+      if (x + 1 < v.size() && *end == '\0' && bx > 0 && by > 0) return;
+    }
+  }
+  args.fail("--grid expects BXxBY with positive integers, e.g. 3x2, got '" + v + "'");
 }
 
 }  // namespace
@@ -56,31 +55,27 @@ int main(int argc, char** argv) {
   gs::Options opt;
   std::string layout = "intersection4", out_dir, name;
   int grid_x = 2, grid_y = 2;
-  for (int i = 1; i < argc; ++i) {
-    const std::string flag = argv[i];
-    if (flag == "--help" || flag == "-h") {
+  gohome::cli::Args args("gohome_generate", argc, argv);
+  constexpr long long kMaxCount = 100000;
+  while (args.next()) {
+    const std::string& flag = args.flag();
+    if (args.help()) {
       std::fputs(kUsage, stdout);
       return 0;
     }
-    if (i + 1 >= argc) usage_error("missing value after " + flag);
-    const std::string v = argv[++i];
-    if (flag == "--layout") layout = v;
-    else if (flag == "--grid") {
-      const size_t x = v.find('x');
-      if (x == std::string::npos) usage_error("--grid expects BXxBY, got '" + v + "'");
-      grid_x = static_cast<int>(to_int(flag, v.substr(0, x)));
-      grid_y = static_cast<int>(to_int(flag, v.substr(x + 1)));
-    } else if (flag == "--seed") opt.seed = static_cast<uint64_t>(to_int(flag, v));
-    else if (flag == "--agents") opt.num_agents = static_cast<int>(to_int(flag, v));
-    else if (flag == "--pedestrians") opt.num_pedestrians = static_cast<int>(to_int(flag, v));
-    else if (flag == "--duration") opt.duration = to_double(flag, v);
-    else if (flag == "--dt") opt.dt = to_double(flag, v);
-    else if (flag == "--noise") opt.position_noise = to_double(flag, v);
-    else if (flag == "--name") name = v;
-    else if (flag == "--out-dir") out_dir = v;
-    else usage_error("unknown option " + flag);
+    if (flag == "--layout") layout = args.value();
+    else if (flag == "--grid") parse_grid(args, grid_x, grid_y);
+    else if (flag == "--seed") opt.seed = static_cast<uint64_t>(args.integer(0, std::numeric_limits<long long>::max()));
+    else if (flag == "--agents") opt.num_agents = static_cast<int>(args.integer(0, kMaxCount));
+    else if (flag == "--pedestrians") opt.num_pedestrians = static_cast<int>(args.integer(0, kMaxCount));
+    else if (flag == "--duration") opt.duration = args.number();
+    else if (flag == "--dt") opt.dt = args.number();
+    else if (flag == "--noise") opt.position_noise = args.number();
+    else if (flag == "--name") name = args.value();
+    else if (flag == "--out-dir") out_dir = args.value();
+    else args.unknown();
   }
-  if (out_dir.empty()) usage_error("--out-dir is required");
+  if (out_dir.empty()) args.fail("--out-dir is required");
   if (name.empty()) name = layout + "_seed" + std::to_string(opt.seed);
   // Scene::current_time must lie within the tracks; keep the default unless it cannot.
   if (opt.current_time > opt.duration) opt.current_time = opt.duration;

@@ -9,8 +9,6 @@
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
 #include "gohome/errors.hpp"
 #include "gohome/fallback.hpp"
 #include "gohome/featurizer.hpp"
@@ -18,6 +16,8 @@
 #include "gohome/predictor.hpp"
 #include "gohome/synthetic.hpp"
 #include "gohome/weights.hpp"
+
+#include "cli.hpp"
 
 namespace {
 
@@ -67,31 +67,23 @@ int main(int argc, char** argv) {
   uint64_t seed = 0;
   int num_agents = 8;
   double t_now = 3.0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "gohome_predict_demo: %s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
+  cli::Args args("gohome_predict_demo", argc, argv);
+  while (args.next()) {
+    if (args.help()) {
       usage();
       return 0;
-    } else if (a == "--weights") {
-      weights_path = value();
-    } else if (a == "--layout") {
-      layout = value();
-    } else if (a == "--seed") {
-      seed = std::strtoull(value().c_str(), nullptr, 10);
-    } else if (a == "--agents") {
-      num_agents = std::atoi(value().c_str());
-    } else if (a == "--t") {
-      t_now = std::atof(value().c_str());
+    } else if (args.flag() == "--weights") {
+      weights_path = args.value();
+    } else if (args.flag() == "--layout") {
+      layout = args.value();
+    } else if (args.flag() == "--seed") {
+      seed = static_cast<uint64_t>(args.integer(0, std::numeric_limits<long long>::max()));
+    } else if (args.flag() == "--agents") {
+      num_agents = static_cast<int>(args.integer(1, 10000));
+    } else if (args.flag() == "--t") {
+      t_now = args.number();
     } else {
-      std::fprintf(stderr, "gohome_predict_demo: unknown argument '%s' (see --help)\n", a.c_str());
-      return 2;
+      args.unknown();
     }
   }
   try {
@@ -105,11 +97,7 @@ int main(int argc, char** argv) {
     std::string temp_file;
     const bool random = weights_path.empty();
     if (random) {
-      temp_file = (std::filesystem::temp_directory_path() /
-                   ("gohome_demo_" + std::to_string(::getpid()) + ".safetensors")).string();
-      const ModelConfig cfg;
-      WeightsFile::save(temp_file, cfg, Model::random_tensors(cfg, 1));
-      weights_path = temp_file;
+      weights_path = temp_file = cli::write_random_weights("gohome_demo", 1);
       std::fprintf(stderr, "WARNING: RANDOM WEIGHTS (no --weights given): the predictions are meaningless\n");
       std::printf("*** RANDOM WEIGHTS: predictions are meaningless; pass --weights FILE ***\n");
     }

@@ -16,7 +16,17 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::string out = argv[1];
-  const unsigned seed = argc == 3 ? static_cast<unsigned>(std::strtoul(argv[2], nullptr, 10)) : 0;
+  unsigned seed = 0;
+  if (argc == 3) {
+    char* end = nullptr;
+    const unsigned long long v = std::strtoull(argv[2], &end, 10);
+    if (*argv[2] == '\0' || *argv[2] == '-' || *end != '\0' || v > 0xffffffffULL) {
+      std::fprintf(stderr, "gohome_random_weights: SEED must be an integer in [0, 4294967295], got '%s'\n",
+                   argv[2]);
+      return 2;
+    }
+    seed = static_cast<unsigned>(v);
+  }
   try {
     const gohome::ModelConfig cfg;  // defaults: the values used when creating a model
     const auto tensors = gohome::Model::random_tensors(cfg, seed);

@@ -1,0 +1,78 @@
+#pragma once
+// Command-line helpers of the core's tools and benchmarks (not part of the library).
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include "gohome/model.hpp"
+#include "gohome/weights.hpp"
+
+namespace gohome::cli {
+
+// Walks argv as "--flag value" pairs. Numbers are parsed strictly: "12x", "", or a value out of
+// range end the program with status 2 and a message, instead of silently becoming 0.
+class Args {
+ public:
+  Args(const char* program, int argc, char** argv) : program_(program), argc_(argc), argv_(argv) {}
+
+  // Moves to the next flag; false after the last one.
+  bool next() {
+    if (++i_ >= argc_) return false;
+    flag_ = argv_[i_];
+    return true;
+  }
+  const std::string& flag() const { return flag_; }
+  bool help() const { return flag_ == "--help" || flag_ == "-h"; }
+
+  std::string value() {
+    if (i_ + 1 >= argc_) fail(flag_ + " needs a value");
+    return argv_[++i_];
+  }
+  double number() {
+    const std::string v = value();
+    char* end = nullptr;
+    errno = 0;
+    const double x = std::strtod(v.c_str(), &end);
+    if (v.empty() || *end != '\0' || errno == ERANGE) fail(flag_ + " expects a number, got '" + v + "'");
+    return x;
+  }
+  long long integer(long long min, long long max) {
+    const std::string v = value();
+    char* end = nullptr;
+    errno = 0;
+    const long long x = std::strtoll(v.c_str(), &end, 10);
+    if (v.empty() || *end != '\0' || errno == ERANGE)
+      fail(flag_ + " expects an integer, got '" + v + "'");
+    if (x < min || x > max)
+      fail(flag_ + " must be in [" + std::to_string(min) + ", " + std::to_string(max) + "], got " + v);
+    return x;
+  }
+  [[noreturn]] void fail(const std::string& message) const {
+    std::fprintf(stderr, "%s: %s (see --help)\n", program_, message.c_str());
+    std::exit(2);
+  }
+  [[noreturn]] void unknown() const { fail("unknown argument '" + flag_ + "'"); }
+
+ private:
+  const char* program_;
+  int argc_;
+  char** argv_;
+  int i_ = 0;
+  std::string flag_;
+};
+
+// A weights file with the default ModelConfig and random weights in the temp folder, for runs
+// without --weights; the caller removes it once loaded.
+inline std::string write_random_weights(const std::string& stem, unsigned seed) {
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            (stem + "_" + std::to_string(::getpid()) + ".safetensors")).string();
+  const ModelConfig cfg;
+  WeightsFile::save(path, cfg, Model::random_tensors(cfg, seed));
+  return path;
+}
+
+}  // namespace gohome::cli
