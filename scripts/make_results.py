@@ -37,6 +37,41 @@ def predict_all(backend, scenarios, spec: WindowSpec, classes) -> Dict:
     return preds
 
 
+STATIONARY_SPEED = 0.5  # m/s at the current time: below it a target counts as stationary
+
+
+def centerline_distance(point: np.ndarray, lanelets) -> float:
+    """Distance (m) from a point to the nearest lanelet centreline segment."""
+    best = np.inf
+    for l in lanelets:
+        c = np.asarray(l.centerline, dtype=float).reshape(-1, 2)
+        if len(c) < 2:
+            continue
+        a, ab = c[:-1], np.diff(c, axis=0)
+        t = np.clip(((point - a) * ab).sum(1) / np.maximum((ab * ab).sum(1), 1e-12), 0.0, 1.0)
+        best = min(best, float(np.min(np.linalg.norm(a + t[:, None] * ab - point, axis=1))))
+    return best
+
+
+def split_by_motion(preds: Dict, scenarios, spec: WindowSpec, classes):
+    """The predictions of moving and of stationary targets (speed at t_now, the only input used),
+    and per part the targets' distances to the nearest centreline at t_now."""
+    out = {"moving": {}, "stationary": {}}
+    distances = {"moving": [], "stationary": []}
+    for sc in scenarios:
+        tracks = {tr.id: tr for tr in sc.tracks}
+        for s in enumerate_samples(sc, spec, require_future=True, classes=classes):
+            key = (sc.dataset, s.sample_id, s.target_id)
+            if key not in preds:
+                continue
+            tr = tracks[s.target_id]
+            i = int(np.argmin(np.abs(np.asarray(tr.t) - s.t_now)))
+            part = "moving" if float(np.linalg.norm(np.asarray(tr.vxy)[i])) >= STATIONARY_SPEED else "stationary"
+            out[part][key] = preds[key]
+            distances[part].append(centerline_distance(np.asarray(tr.xy)[i], sc.lanelets))
+    return out, distances
+
+
 def table(rows: List[tuple]) -> str:
     out = ["| backend | dataset | k | targets | " + " | ".join(c[1] for c in COLUMNS) + " |",
            "|---|---|---|---|" + "---|" * len(COLUMNS)]
@@ -184,7 +219,7 @@ def main() -> int:
 
     # A city no training data comes from (Argoverse 2, Austin): the scenarios with a future.
     av2_dirs = sorted(p for p in (data_root() / "av2").glob("*") if p.is_dir())
-    av2_rows, av2_count = [], 0
+    av2_rows, av2_parts, av2_count, av2_lane_distance = [], [], 0, {}
     if av2_dirs:
         from gohome_training.datasets.registry import load
         from dataclasses import replace
@@ -201,6 +236,10 @@ def main() -> int:
             av2_count = max(av2_count, len(preds))
             if preds:
                 av2_rows.append((name, evaluate(preds, av2, [1, 6], args.stride)))
+                parts, av2_lane_distance = split_by_motion(preds, av2, spec, classes)
+                for part, sub in parts.items():
+                    if sub:
+                        av2_parts.append((f"{name}, {part}", evaluate(sub, av2, [1, 6], args.stride)))
 
     img = args.out.parent / "img"
     curves = plot_curves(args.runs, img / "training_curves.png")
@@ -231,7 +270,17 @@ def main() -> int:
                  f"are skipped), {av2_count} targets: every vehicle with a full 1 s history and 3 s "
                  "future at the scenario's current time (4.9 s), scored on the model's horizon (AV2's own task is 5 s + 6 s). Far too few "
                  "targets for a conclusion; it shows the model runs on a new map format and city.", "",
-                 table(av2_rows), ""]
+                 table(av2_rows), "",
+                 f"The same targets split by their speed at the current time (stationary: below "
+                 f"{STATIONARY_SPEED} m/s). Distance from the target to the nearest lane centreline "
+                 "at the current time, median (min to max): " + "; ".join(
+                     f"{part} {np.median(d):.2f} m ({np.min(d):.2f} to {np.max(d):.2f}, n={len(d)})"
+                     for part, d in av2_lane_distance.items() if d) + ". "
+                 f"The lane rasters reach {float(cfg.raster_width) / 2:g} m to each side of a "
+                 "centreline (raster_width), and they hold all of the heatmap's support: a car parked "
+                 "at the kerb beyond that can only get end points on a lane, while constant velocity "
+                 "keeps it in place.", "",
+                 table(av2_parts), ""]
     if curves:
         text += ["## Training curves", "",
                  "Per run, log scale. Each fine-tuning run (finetune_s*) starts from the end of "

@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # Trains the bundled models from scratch on CPU and regenerates docs/tuning.md and docs/results.md
-# (2 cores: about 2 h here, see models/MODEL_CARD.md):
+# (2 cores: about 3 h 20 min here, see models/MODEL_CARD.md):
 #   stage 1: 6 epochs on windows every 1 s (stride 10), learning rate 1e-3 halved 4 times;
 #   stage 2: two fine-tunes of stage 1 (seeds 0 and 1, in parallel, one core each) on every 0.1 s
 #            window plus its mirrored copy, 16000 random windows per epoch, 6 epochs;
-#   then top_k and sampler_radius chosen on the validation split (scripts/tune_sampler.py) and
-#   written into both weights files.
+#   stage 3: each stage-2 model trained on for 5 more epochs at half the learning rate;
+#   then, per model, top_k and sampler_radius chosen on the validation split
+#   (scripts/tune_sampler.py, scripts/choose_settings.py). The model with the better choice becomes
+#   the default (models/gohome_interaction.safetensors), the other the second ensemble member.
 #   scripts/train_default_model.sh [OUT_DIR]
-#   TOP_K=.. RADIUS=.. skip the tuning and use these settings.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # shellcheck disable=SC1091
@@ -27,30 +28,46 @@ for seed in 0 1; do
 done
 wait
 
-models=("$root/models/gohome_interaction.safetensors" "$root/models/gohome_interaction_seed1.safetensors")
-gohome-export --checkpoint "$out/finetune_s0/checkpoint_last.pt" --out "$out/s0_untuned.safetensors"
-if [[ -z "${TOP_K:-}" || -z "${RADIUS:-}" ]]; then
-  python "$root/scripts/tune_sampler.py" --models "$out/s0_untuned.safetensors" \
-    --out "$root/docs/tuning.md" --json "$out/tuning.json"
-  read -r TOP_K RADIUS < <(python - "$out/tuning.json" <<'EOF'
-import json, sys
-rows = json.load(open(sys.argv[1]))
-# The project's targets are on INTERACTION: the lowest minFDE6 among the settings with MR6 <= 5 %
-# (all settings if none reaches it).
-ok = [r for r in rows if r["interaction"]["MR"] <= 0.05] or rows
-best = min(ok, key=lambda r: (round(r["interaction"]["minFDE"], 3), r["interaction"]["MR"]))
-print(best["top_k"], best["radius"])
-EOF
-  )
-fi
-echo "settings: top_k=$TOP_K sampler_radius=$RADIUS"
 for seed in 0 1; do
-  gohome-export --checkpoint "$out/finetune_s$seed/checkpoint_last.pt" \
-    --set "top_k=$TOP_K" "sampler_radius=$RADIUS" --out "${models[$seed]}"
+  gohome-train "${common[@]}" samples.stride=1 samples.mirror=true train.samples_per_epoch=16000 \
+    train.epochs=5 train.lr=2.5e-4 'train.lr_milestones=[2,4]' seed=$((seed + 10)) \
+    init_from="$out/finetune_s$seed/checkpoint_last.pt" out_dir="$out/stage3_s$seed" \
+    > "$out/stage3_s$seed.log" 2>&1 &
 done
-for run in stage1 finetune_s0 finetune_s1; do
+wait
+
+for seed in 0 1; do
+  gohome-export --checkpoint "$out/stage3_s$seed/checkpoint_last.pt" --out "$out/s${seed}_untuned.safetensors"
+  python "$root/scripts/tune_sampler.py" --models "$out/s${seed}_untuned.safetensors" --miss 2.0 1.4 1.8 2.2 2.6 \
+    --out "$out/tuning_s$seed.md" --json "$out/tuning_s$seed.json" > "$out/tune_s$seed.log" 2>&1 &
+done
+wait
+# Per model: the lowest INTERACTION minFDE6 among the settings with MR6 <= 5 % (the project's
+# targets; all settings if none reaches it). The default is the model whose choice is better by the
+# same rule; the other keeps the default's radius, as an ensemble needs one sampler radius.
+read -r DEFAULT TOP_K RADIUS OTHER OTHER_TOP_K < <(python "$root/scripts/choose_settings.py" "$out/tuning_s0.json" "$out/tuning_s1.json")
+echo "default: seed $DEFAULT (top_k=$TOP_K sampler_radius=$RADIUS); seed $OTHER: top_k=$OTHER_TOP_K"
+default_model="$root/models/gohome_interaction.safetensors"
+other_model="$root/models/gohome_interaction_seed$OTHER.safetensors"
+gohome-export --checkpoint "$out/stage3_s$DEFAULT/checkpoint_last.pt" \
+  --set "top_k=$TOP_K" "sampler_radius=$RADIUS" --out "$default_model"
+gohome-export --checkpoint "$out/stage3_s$OTHER/checkpoint_last.pt" \
+  --set "top_k=$OTHER_TOP_K" "sampler_radius=$RADIUS" --out "$other_model"
+{
+  echo "# Sampler settings on the validation split"
+  echo
+  echo "Default model (gohome_interaction.safetensors): seed $DEFAULT, top_k $TOP_K, radius $RADIUS m."
+  echo "Second ensemble member (gohome_interaction_seed$OTHER.safetensors): top_k $OTHER_TOP_K, radius $RADIUS m."
+  echo "Chosen by scripts/choose_settings.py."
+  for seed in "$DEFAULT" "$OTHER"; do
+    echo
+    sed "s/^# Sampler settings on the validation split/## Seed $seed/" "$out/tuning_s$seed.md"
+  done
+} > "$root/docs/tuning.md"
+runs=(stage1 finetune_s0 finetune_s1 stage3_s0 stage3_s1)
+for run in "${runs[@]}"; do
   mkdir -p "$root/models/runs/$run"
   cp "$out/$run/metrics.jsonl" "$root/models/runs/$run/metrics.jsonl"
 done
-python "$root/scripts/make_results.py" --models "${models[@]}" \
-  --runs "$root/models/runs/stage1" "$root/models/runs/finetune_s0" "$root/models/runs/finetune_s1"
+python "$root/scripts/make_results.py" --models "$default_model" "$other_model" \
+  --runs "${runs[@]/#/$root/models/runs/}"
