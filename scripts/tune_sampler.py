@@ -101,7 +101,8 @@ def main() -> int:
         lines += ["", f"The extra columns show the {focus} miss rate at other thresholds. The greedy sampler "
                   "maximises the mass inside disks of its own radius, so a radius above the miss "
                   "threshold counts mass as covered that lies beyond it (on 0.5 m pixels a 2.2 m disk holds "
-                  "pixel centres up to 2.2 m away): the miss rate is lowest at thresholds near the radius."]
+                  "pixel centres up to 2.2 m away): for each threshold, the radius with the lowest miss "
+                  "rate is at or a little below that threshold."]
     text = "\n".join(lines) + "\n"
     print(text)
     if args.out:
