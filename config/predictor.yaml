@@ -24,6 +24,10 @@ predict_rate: 0.0
 track_timeout: 1.0
 # A target farther than this from every lane gets the physics fallback (m, >= 0).
 max_lane_distance: 10.0
+# A target slower than this (m/s) and farther than the model's raster_width / 2 from every lane
+# gets the physics fallback: a car parked off the lanes, which the lane-raster heatmap cannot
+# hold (m/s; 0 = off).
+parked_speed: 0.5
 
 # Repeated warnings of one cause (one object, one frame, ...) are logged at most every this many s.
 warn_throttle: 10.0

@@ -221,8 +221,10 @@ def main() -> int:
     av2_dirs = sorted(p for p in (data_root() / "av2").glob("*") if p.is_dir())
     av2_rows, av2_parts, av2_count, av2_lane_distance = [], [], 0, {}
     if av2_dirs:
+        from gohome_training import _core
         from gohome_training.datasets.registry import load
         from dataclasses import replace
+        parked_speed = _core.PredictOptions().parked_speed  # the rule the C++ rows below run with
         av2, _ = load("av2", av2_dirs)
         # Every vehicle with a full history and future, not only AV2's focal and scored tracks.
         av2 = [replace(sc, target_ids=[]) for sc in av2]
@@ -277,9 +279,11 @@ def main() -> int:
                      f"{part} {np.median(d):.2f} m ({np.min(d):.2f} to {np.max(d):.2f}, n={len(d)})"
                      for part, d in av2_lane_distance.items() if d) + ". "
                  f"The lane rasters reach {float(cfg.raster_width) / 2:g} m to each side of a "
-                 "centreline (raster_width), and they hold all of the heatmap's support: a car parked "
-                 "at the kerb beyond that can only get end points on a lane, while constant velocity "
-                 "keeps it in place.", "",
+                 "centreline (raster_width), and they hold all of the heatmap's support: the network "
+                 "can only put the end points of a car parked at the kerb beyond that on a lane. The "
+                 "C++ Predictor therefore gives a target slower than `parked_speed` "
+                 f"({parked_speed:g} m/s) beyond that reach the physics fallback, which "
+                 "keeps it in place (`config/predictor.yaml`, `PredictOptions`).", "",
                  table(av2_parts), ""]
     if curves:
         text += ["## Training curves", "",

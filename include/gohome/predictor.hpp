@@ -37,10 +37,15 @@ struct PredictOptions {
   bool return_heatmap = false;
   // A target farther than this from every lane uses the fallback (m).
   double max_lane_distance = 10.0;
+  // A target slower than this (m/s) whose nearest lane is beyond the lane rasters' reach
+  // (raster_width / 2 of the model) uses the fallback: a car parked off the lanes, whose position
+  // the heatmap (on the lane rasters only) cannot hold. 0 turns the rule off.
+  double parked_speed = 0.5;
 };
 
 // Per target: fallback (physics_fallback) when the target's class is not in config().classes,
-// the map is empty, the target is farther than max_lane_distance from every lane, no lane lies in
+// the map is empty, the target is farther than max_lane_distance from every lane, it is parked
+// off the lanes (slower than parked_speed and beyond raster_width / 2 of every lane), no lane lies in
 // the input square, or the heatmap is empty; fallback_reason says which. Otherwise: featurize,
 // forward every model, ensemble the heatmaps (one model: its heatmap as is), sample K end points,
 // complete them with the FIRST model's trajectory MLP (the end points already carry the ensemble;

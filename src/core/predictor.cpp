@@ -127,6 +127,10 @@ struct Predictor::Impl {
     const double d = graph.distance_to_nearest_lane(Vec2(now.x, now.y));
     if (d > options.max_lane_distance)
       return "nearest lane " + str(d) + " m away (max_lane_distance " + str(options.max_lane_distance) + " m)";
+    const double speed = std::hypot(now.vx, now.vy), reach = 0.5 * cfg.raster_width;
+    if (speed < options.parked_speed && d > reach)
+      return "parked off the lanes: speed " + str(speed) + " m/s (parked_speed " + str(options.parked_speed) +
+             "), nearest lane " + str(d) + " m away, beyond the lane rasters' " + str(reach) + " m";
     return {};
   }
 

@@ -9,6 +9,7 @@
 
 #include "gohome/errors.hpp"
 #include "gohome/featurizer.hpp"
+#include "gohome/lane_graph.hpp"
 #include "gohome/model.hpp"
 #include "gohome/predictor.hpp"
 #include "gohome/synthetic.hpp"
@@ -187,6 +188,60 @@ TEST_F(PredictorTest, TargetFarFromEveryLaneFallsBack) {
   const auto again = predictor.predict(agents, kNow, {far.id}, loose);
   EXPECT_TRUE(again[0].fallback);
   EXPECT_NE(again[0].fallback_reason.find("no lane"), std::string::npos) << again[0].fallback_reason;
+}
+
+TEST_F(PredictorTest, StationaryTargetOffTheLanesFallsBackAsParked) {
+  Predictor predictor({*weights_});
+  predictor.set_map(scene_->lanelets);
+  const ModelConfig& cfg = predictor.config();
+  const LaneGraph graph = LaneGraph::build(scene_->lanelets, cfg);
+  const int64_t id = live_vehicles(predictor).front();
+  AgentState now;
+  ASSERT_TRUE(Featurizer(cfg).state_at(agent(id), kNow, now));
+  // A spot beside the road: beyond the rasters' reach (raster_width / 2) of every lane, well
+  // inside max_lane_distance.
+  const double reach = 0.5 * cfg.raster_width;
+  Vec2 spot(now.x, now.y);
+  bool found = false;
+  for (double off = reach + 0.5; off < 8.0 && !found; off += 0.25)
+    for (double side : {1.0, -1.0}) {
+      const Vec2 p(now.x - side * off * std::sin(now.yaw), now.y + side * off * std::cos(now.yaw));
+      const double d = graph.distance_to_nearest_lane(p);
+      if (d > reach + 0.5 && d < 5.0) {
+        spot = p;
+        found = true;
+        break;
+      }
+    }
+  ASSERT_TRUE(found);
+  auto placed = [&](int64_t new_id, const Vec2& where, double speed) {
+    Agent a = agent(id);
+    a.id = new_id;
+    for (AgentState& s : a.history) {
+      s.x = where.x() + speed * std::cos(now.yaw) * (s.t - kNow);
+      s.y = where.y() + speed * std::sin(now.yaw) * (s.t - kNow);
+      s.yaw = now.yaw;
+      s.vx = speed * std::cos(now.yaw);
+      s.vy = speed * std::sin(now.yaw);
+    }
+    return a;
+  };
+  std::vector<Agent> agents = scene_->agents;
+  agents.push_back(placed(900001, spot, 0.0));                   // parked beside the road
+  agents.push_back(placed(900002, spot, 6.0));                   // moving at the same spot
+  agents.push_back(placed(900003, Vec2(now.x, now.y), 0.0));      // standing on its lane
+  const auto preds = predictor.predict(agents, kNow, {900001, 900002, 900003});
+  EXPECT_TRUE(preds[0].fallback);
+  EXPECT_NE(preds[0].fallback_reason.find("parked off the lanes"), std::string::npos) << preds[0].fallback_reason;
+  // Physics modes of a car at rest stay where it is.
+  const Trajectory& best = preds[0].modes[0];
+  EXPECT_LT((best.points.row(best.points.rows() - 1).transpose() - Eigen::Vector2d(spot.x(), spot.y())).norm(), 0.05);
+  EXPECT_FALSE(preds[1].fallback) << preds[1].fallback_reason;
+  EXPECT_FALSE(preds[2].fallback) << preds[2].fallback_reason;
+  // parked_speed 0 turns the rule off: the network serves the parked car.
+  PredictOptions off;
+  off.parked_speed = 0.0;
+  EXPECT_FALSE(predictor.predict(agents, kNow, {900001}, off)[0].fallback);
 }
 
 TEST_F(PredictorTest, EmptyMapFallsBack) {
