@@ -109,7 +109,9 @@ class TorchBackend:
     """The torch model on CPU: featurize (C++ featurizer), forward, greedy sampler, completion.
     Several weights files: heatmaps averaged with the ensemble weights (as the C++ Predictor),
     trajectories completed by the first model. A target without lanes around it gets the
-    constant velocity baseline (counted as a fallback)."""
+    constant velocity baseline (counted as a fallback). The C++ Predictor's other fallback rules
+    (max_lane_distance, parked_speed) are not applied: this backend is the network's reference, so
+    on such targets the two backends differ by design."""
 
     def __init__(self, weights: Sequence[Path], ensemble_weights: Sequence[float]):
         try:
