@@ -15,6 +15,12 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/scripts/env.sh"
 out="${1:-$root/runs}"
 cd "$root/training"
+# Waits for every background job and fails if one did (a plain `wait` returns 0).
+wait_all() {
+  local pid rc=0
+  for pid in $(jobs -p); do wait "$pid" || rc=$?; done
+  return "$rc"
+}
 common=(data=splits:train val_data=splits:val eval.max_samples=300 train.progress=false)
 
 gohome-train "${common[@]}" samples.stride=10 train.epochs=6 'train.lr_milestones=[2,3,4,5]' \
@@ -26,7 +32,7 @@ for seed in 0 1; do
     init_from="$out/stage1/checkpoint_last.pt" out_dir="$out/finetune_s$seed" \
     > "$out/finetune_s$seed.log" 2>&1 &
 done
-wait
+wait_all
 
 for seed in 0 1; do
   gohome-train "${common[@]}" samples.stride=1 samples.mirror=true train.samples_per_epoch=16000 \
@@ -34,14 +40,14 @@ for seed in 0 1; do
     init_from="$out/finetune_s$seed/checkpoint_last.pt" out_dir="$out/stage3_s$seed" \
     > "$out/stage3_s$seed.log" 2>&1 &
 done
-wait
+wait_all
 
 for seed in 0 1; do
   gohome-export --checkpoint "$out/stage3_s$seed/checkpoint_last.pt" --out "$out/s${seed}_untuned.safetensors"
   python "$root/scripts/tune_sampler.py" --models "$out/s${seed}_untuned.safetensors" --miss 2.0 1.4 1.8 2.2 2.6 \
     --out "$out/tuning_s$seed.md" --json "$out/tuning_s$seed.json" > "$out/tune_s$seed.log" 2>&1 &
 done
-wait
+wait_all
 # Per model: the lowest INTERACTION minFDE6 among the settings with MR6 <= 5 % (the project's
 # targets; all settings if none reaches it). The default is the model whose choice is better by the
 # same rule; the other keeps the default's radius, as an ensemble needs one sampler radius.
@@ -49,6 +55,7 @@ read -r DEFAULT TOP_K RADIUS OTHER OTHER_TOP_K < <(python "$root/scripts/choose_
 echo "default: seed $DEFAULT (top_k=$TOP_K sampler_radius=$RADIUS); seed $OTHER: top_k=$OTHER_TOP_K"
 default_model="$root/models/gohome_interaction.safetensors"
 other_model="$root/models/gohome_interaction_seed$OTHER.safetensors"
+rm -f "$root"/models/gohome_interaction_seed*.safetensors  # the previous second member
 gohome-export --checkpoint "$out/stage3_s$DEFAULT/checkpoint_last.pt" \
   --set "top_k=$TOP_K" "sampler_radius=$RADIUS" --out "$default_model"
 gohome-export --checkpoint "$out/stage3_s$OTHER/checkpoint_last.pt" \
