@@ -13,6 +13,14 @@
 
 namespace gohome::cli {
 
+// The whole of `v` as a base-10 integer within long long; false for "", "12x" or out of range.
+inline bool parse_integer(const std::string& v, long long& out) {
+  char* end = nullptr;
+  errno = 0;
+  out = std::strtoll(v.c_str(), &end, 10);
+  return !v.empty() && *end == '\0' && errno != ERANGE;
+}
+
 // Walks argv as "--flag value" pairs. Numbers are parsed strictly: "12x", "", or a value out of
 // range end the program with status 2 and a message, instead of silently becoming 0.
 class Args {
@@ -42,11 +50,8 @@ class Args {
   }
   long long integer(long long min, long long max) {
     const std::string v = value();
-    char* end = nullptr;
-    errno = 0;
-    const long long x = std::strtoll(v.c_str(), &end, 10);
-    if (v.empty() || *end != '\0' || errno == ERANGE)
-      fail(flag_ + " expects an integer, got '" + v + "'");
+    long long x = 0;
+    if (!parse_integer(v, x)) fail(flag_ + " expects an integer, got '" + v + "'");
     if (x < min || x > max)
       fail(flag_ + " must be in [" + std::to_string(min) + ", " + std::to_string(max) + "], got " + v);
     return x;

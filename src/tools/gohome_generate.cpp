@@ -37,13 +37,12 @@ const char* kUsage =
 void parse_grid(gohome::cli::Args& args, int& bx, int& by) {
   const std::string v = args.value();
   const size_t x = v.find('x');
-  char* end = nullptr;
-  if (x != std::string::npos) {
-    bx = static_cast<int>(std::strtol(v.substr(0, x).c_str(), &end, 10));
-    if (x > 0 && *end == '\0') {
-      by = static_cast<int>(std::strtol(v.substr(x + 1).c_str(), &end, 10));
-      if (x + 1 < v.size() && *end == '\0' && bx > 0 && by > 0) return;
-    }
+  long long a = 0, b = 0;
+  if (x != std::string::npos && gohome::cli::parse_integer(v.substr(0, x), a) &&
+      gohome::cli::parse_integer(v.substr(x + 1), b) && a > 0 && b > 0) {
+    bx = static_cast<int>(a);
+    by = static_cast<int>(b);
+    return;
   }
   args.fail("--grid expects BXxBY with positive integers, e.g. 3x2, got '" + v + "'");
 }

@@ -10,6 +10,8 @@
 #include "gohome/model.hpp"
 #include "gohome/weights.hpp"
 
+#include "cli.hpp"
+
 int main(int argc, char** argv) {
   if (argc < 2 || argc > 3) {
     std::fprintf(stderr, "usage: %s OUT.safetensors [SEED]\n", argv[0]);
@@ -18,9 +20,8 @@ int main(int argc, char** argv) {
   const std::string out = argv[1];
   unsigned seed = 0;
   if (argc == 3) {
-    char* end = nullptr;
-    const unsigned long long v = std::strtoull(argv[2], &end, 10);
-    if (*argv[2] == '\0' || *argv[2] == '-' || *end != '\0' || v > 0xffffffffULL) {
+    long long v = 0;
+    if (!gohome::cli::parse_integer(argv[2], v) || v < 0 || v > 0xffffffffLL) {
       std::fprintf(stderr, "gohome_random_weights: SEED must be an integer in [0, 4294967295], got '%s'\n",
                    argv[2]);
       return 2;
