@@ -37,39 +37,23 @@ def predict_all(backend, scenarios, spec: WindowSpec, classes) -> Dict:
     return preds
 
 
-STATIONARY_SPEED = 0.5  # m/s at the current time: below it a target counts as stationary
-
-
-def centerline_distance(point: np.ndarray, lanelets) -> float:
-    """Distance (m) from a point to the nearest lanelet centreline segment."""
-    best = np.inf
-    for l in lanelets:
-        c = np.asarray(l.centerline, dtype=float).reshape(-1, 2)
-        if len(c) < 2:
-            continue
-        a, ab = c[:-1], np.diff(c, axis=0)
-        t = np.clip(((point - a) * ab).sum(1) / np.maximum((ab * ab).sum(1), 1e-12), 0.0, 1.0)
-        best = min(best, float(np.min(np.linalg.norm(a + t[:, None] * ab - point, axis=1))))
-    return best
-
-
-def split_by_motion(preds: Dict, scenarios, spec: WindowSpec, classes):
-    """The predictions of moving and of stationary targets (speed at t_now, the only input used),
-    and per part the targets' distances to the nearest centreline at t_now."""
-    out = {"moving": {}, "stationary": {}}
-    distances = {"moving": [], "stationary": []}
+def classify_by_motion(scenarios, spec: WindowSpec, classes, cfg, parked_speed: float):
+    """Per target key: "moving", or "stationary" when its speed at t_now is below parked_speed
+    (the threshold of the C++ Predictor's parked rule), and its distance to the nearest lane as the
+    Predictor measures it (LaneGraph.distance_to_nearest_lane)."""
+    from gohome_training import _core, core
+    part, distance = {}, {}
     for sc in scenarios:
+        graph = _core.LaneGraph.build(core.to_core_lanelets(sc.lanelets), cfg)
         tracks = {tr.id: tr for tr in sc.tracks}
         for s in enumerate_samples(sc, spec, require_future=True, classes=classes):
             key = (sc.dataset, s.sample_id, s.target_id)
-            if key not in preds:
-                continue
             tr = tracks[s.target_id]
             i = int(np.argmin(np.abs(np.asarray(tr.t) - s.t_now)))
-            part = "moving" if float(np.linalg.norm(np.asarray(tr.vxy)[i])) >= STATIONARY_SPEED else "stationary"
-            out[part][key] = preds[key]
-            distances[part].append(centerline_distance(np.asarray(tr.xy)[i], sc.lanelets))
-    return out, distances
+            speed = float(np.linalg.norm(np.asarray(tr.vxy)[i]))
+            part[key] = "moving" if speed >= parked_speed else "stationary"
+            distance[key] = graph.distance_to_nearest_lane(*map(float, np.asarray(tr.xy)[i]))
+    return part, distance
 
 
 def table(rows: List[tuple]) -> str:
@@ -228,6 +212,9 @@ def main() -> int:
         av2, _ = load("av2", av2_dirs)
         # Every vehicle with a full history and future, not only AV2's focal and scored tracks.
         av2 = [replace(sc, target_ids=[]) for sc in av2]
+        motion, lane_distance = classify_by_motion(av2, spec, classes, cfg, parked_speed)
+        for key, part in motion.items():
+            av2_lane_distance.setdefault(part, []).append(lane_distance[key])
         backends = [(f"GOHOME C++ `{m.name}`", CppBackend([m], [])) for m in args.models]
         if len(args.models) > 1:
             backends.append((f"ensemble of {len(args.models)} (C++)", CppBackend(args.models, [1.0] * len(args.models))))
@@ -238,8 +225,8 @@ def main() -> int:
             av2_count = max(av2_count, len(preds))
             if preds:
                 av2_rows.append((name, evaluate(preds, av2, [1, 6], args.stride)))
-                parts, av2_lane_distance = split_by_motion(preds, av2, spec, classes)
-                for part, sub in parts.items():
+                for part in ("moving", "stationary"):
+                    sub = {k: v for k, v in preds.items() if motion.get(k) == part}
                     if sub:
                         av2_parts.append((f"{name}, {part}", evaluate(sub, av2, [1, 6], args.stride)))
 
@@ -274,16 +261,16 @@ def main() -> int:
                  "targets for a conclusion; it shows the model runs on a new map format and city.", "",
                  table(av2_rows), "",
                  f"The same targets split by their speed at the current time (stationary: below "
-                 f"{STATIONARY_SPEED} m/s). Distance from the target to the nearest lane centreline "
-                 "at the current time, median (min to max): " + "; ".join(
+                 f"`parked_speed`, {parked_speed:g} m/s). Distance from the target to the nearest "
+                 "resampled lane point at the current time (as the Predictor measures it), median "
+                 "(min to max): " + "; ".join(
                      f"{part} {np.median(d):.2f} m ({np.min(d):.2f} to {np.max(d):.2f}, n={len(d)})"
-                     for part, d in av2_lane_distance.items() if d) + ". "
+                     for part, d in sorted(av2_lane_distance.items())) + ". "
                  f"The lane rasters reach {float(cfg.raster_width) / 2:g} m to each side of a "
                  "centreline (raster_width), and they hold all of the heatmap's support: the network "
                  "can only put the end points of a car parked at the kerb beyond that on a lane. The "
-                 "C++ Predictor therefore gives a target slower than `parked_speed` "
-                 f"({parked_speed:g} m/s) beyond that reach the physics fallback, which "
-                 "keeps it in place (`config/predictor.yaml`, `PredictOptions`).", "",
+                 "C++ Predictor therefore gives a stationary target beyond that reach the physics "
+                 "fallback, which keeps it in place (`config/predictor.yaml`, `PredictOptions`).", "",
                  table(av2_parts), ""]
     if curves:
         text += ["## Training curves", "",
