@@ -21,6 +21,7 @@ from gohome_training.datasets.samples import WindowSpec, enumerate_samples
 from gohome_training.datasets.splits import (COMMONROAD_VAL_EVERY, EP0_TRAIN_END, EP0_VAL_START,
                                              commonroad_files, data_root, load_split)
 from gohome_training.evaluate import COLUMNS, evaluate
+from gohome_training.metrics.displacement import MISS_THRESHOLD_M as MISS_THRESHOLD
 from gohome_training.predict import BaselineBackend, CppBackend, TorchBackend
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -164,6 +165,87 @@ def plot_heatmaps(weights: Path, scenarios, spec: WindowSpec, classes, out: Path
     return True
 
 
+def error_sources(weights: Path, parts: Dict[str, list], spec: WindowSpec, classes) -> List[dict]:
+    """Where the K-mode end-point error comes from, per part of the data (torch model, its own
+    settings): the network's minFDE; the same with the ground-truth lanes forced into the top-k
+    (the lane ranking's share); the sampler on the training target itself, the Gaussian around the
+    ground truth (the floor of pixels and sampler); whether the ground truth lies in the heatmap's
+    support; and the share of the heatmap's mass within the miss threshold of it."""
+    import torch
+    from gohome_training.core import Featurizer
+    from gohome_training.data import collate
+    from gohome_training.export import load_weights
+    from gohome_training.losses.losses import DEFAULT_HEATMAP_SIGMA, gaussian_window
+    from gohome_training.modules.gohome import greedy_sample
+
+    model = load_weights(str(weights)).eval()
+    cfg, grid = model.cfg, model.grid
+    k, radius = int(cfg["num_modes"]), float(cfg["sampler_radius"])
+    featurizer = Featurizer(cfg)
+    centers = grid.centers()
+    centers_t = torch.as_tensor(centers, dtype=torch.float32)
+    half_pixel = grid.resolution / np.sqrt(2.0)
+
+    def min_fde(heat, gt):
+        ends = greedy_sample(heat, grid, k, radius)
+        return min((np.hypot(e["x"] - gt[0], e["y"] - gt[1]) for e in ends), default=np.inf)
+
+    out = []
+    for name, scenarios in parts.items():
+        rows = []
+        for sc in scenarios:
+            for s in enumerate_samples(sc, spec, require_future=True, classes=classes):
+                f = featurizer.featurize(s)
+                if not (len(f["lane_piece"]) and f["gt_valid"].all()):
+                    continue
+                batch = collate([f])
+                gt = f["gt_future"][-1].astype(float)
+                with torch.no_grad():
+                    o = model(batch)
+                    forced = model(batch, lane_priority=2.0 * batch["lane_positive"].float())
+                heat = o["heatmap"][0].numpy().astype(float)
+                index, values = gaussian_window(batch["gt_pixel"], grid, DEFAULT_HEATMAP_SIGMA, centers_t)
+                ideal = np.zeros(grid.pixels)
+                ideal[index.numpy()] = values.numpy()
+                d = np.hypot(centers[:, 0] - gt[0], centers[:, 1] - gt[1])
+                support = heat > 0
+                positive = set(np.flatnonzero(f["lane_positive"]).tolist())
+                top = set(int(i) for i in o["top_lanes"][0] if i >= 0)
+                rows.append((min_fde(heat, gt), min_fde(forced["heatmap"][0].numpy().astype(float), gt),
+                             min_fde(ideal, gt), bool(support.any() and d[support].min() <= half_pixel),
+                             bool(positive & top), float(heat[d <= MISS_THRESHOLD].sum() / max(heat.sum(), 1e-12))))
+        if rows:
+            out.append(summarize_error_rows(name, rows))
+    return out
+
+
+def summarize_error_rows(name: str, rows: Sequence[tuple]) -> dict:
+    """rows: per window (minFDE, minFDE with the ground-truth lanes forced in, minFDE on the
+    training target, ground truth in the support, a ground-truth lane in the top-k, heatmap mass
+    share within the miss threshold)."""
+    a = np.asarray(rows, float)
+    fde = a[:, 0]
+    miss = fde > MISS_THRESHOLD
+    return dict(part=name, count=len(a), minFDE=float(fde.mean()), median=float(np.median(fde)),
+                over_threshold=float(miss.mean()), share_over=float(fde[miss].sum() / fde.sum()),
+                forced=float(a[:, 1].mean()), ideal=float(a[:, 2].mean()),
+                in_support=float(a[:, 3].mean()), recall=float(a[:, 4].mean()), mass=float(a[:, 5].mean()))
+
+
+def error_table(rows: List[dict], k: int) -> str:
+    out = [f"| part | targets | minFDE{k} | median | MR{k} | share of the sum from misses | "
+           f"minFDE{k}, ground-truth lanes forced into the top-k | minFDE{k}, sampler on the training "
+           "target | ground truth in the support | a ground-truth lane in the top-k | heatmap mass "
+           f"within {MISS_THRESHOLD:g} m of the ground truth |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        out.append(f"| {r['part']} | {r['count']} | {r['minFDE']:.3f} | {r['median']:.3f} | "
+                   f"{100 * r['over_threshold']:.1f} % | {100 * r['share_over']:.0f} % | {r['forced']:.3f} | "
+                   f"{r['ideal']:.3f} | {100 * r['in_support']:.0f} % | {100 * r['recall']:.0f} % | "
+                   f"{100 * r['mass']:.0f} % |")
+    return "\n".join(out)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--models", nargs="+", type=Path,
@@ -230,6 +312,12 @@ def main() -> int:
                     if sub:
                         av2_parts.append((f"{name}, {part}", evaluate(sub, av2, [1, 6], args.stride)))
 
+    # Training and validation part of the INTERACTION recording, with the same model and settings.
+    ep0_parts = {f"EP0 training part (t <= {EP0_TRAIN_END:g} s)": load_split("train", parts=("interaction",)),
+                 f"EP0 validation part (t >= {EP0_VAL_START:g} s)": [sc for sc in scenarios
+                                                                   if sc.dataset == "interaction"]}
+    sources = error_sources(args.models[0], ep0_parts, spec, classes)
+
     img = args.out.parent / "img"
     curves = plot_curves(args.runs, img / "training_curves.png")
     heat = plot_heatmaps(args.models[0], scenarios, spec, classes, img / "heatmaps_val.png")
@@ -252,6 +340,32 @@ def main() -> int:
         table(rows),
         "",
     ]
+    if len(sources) == 2:
+        tr, va = sources
+        text += [f"## Where the error comes from (INTERACTION, `{args.models[0].name}`, torch)", "",
+                 f"Windows every {args.stride} steps of both parts of the EP0 recording, the model's "
+                 f"own settings (top_k {int(cfg.top_k)}, radius {float(cfg.sampler_radius):g} m). "
+                 "Misses: end-point error above "
+                 f"{MISS_THRESHOLD:g} m. The training target is the Gaussian of the focal loss "
+                 "(docs/architecture.md, Training).", "",
+                 error_table(sources, int(cfg.num_modes)), "",
+                 f"- Training against validation part: minFDE{int(cfg.num_modes)} {tr['minFDE']:.2f} m "
+                 f"against {va['minFDE']:.2f} m. " + (
+                     "The model does no better on windows it was trained on: the gap to the target "
+                     "is not overfitting." if tr["minFDE"] > 0.9 * va["minFDE"] else
+                     f"The training windows are {100 * (1 - tr['minFDE'] / va['minFDE']):.0f} % better: "
+                     "part of the error is overfitting."),
+                 f"- Lane ranking: a lane holding the ground truth is in the top-k in "
+                 f"{100 * va['recall']:.0f} % of the validation windows; forcing those lanes in gives "
+                 f"{va['forced']:.3f} m (against {va['minFDE']:.3f} m).",
+                 f"- Support, pixels and sampler: the ground truth lies in the heatmap's support (within "
+                 f"half a pixel diagonal of a support pixel's centre) in {100 * va['in_support']:.0f} % of "
+                 f"the validation windows, and the sampler run on the training target itself gets "
+                 f"{va['ideal']:.3f} m.",
+                 f"- Spread: median {va['median']:.2f} m, the misses make {100 * va['share_over']:.0f} % "
+                 f"of the sum, and on average {100 * va['mass']:.0f} % of the heatmap's mass lies "
+                 f"within {MISS_THRESHOLD:g} m of the ground truth. What this points to: "
+                 "models/MODEL_CARD.md, Limits.", ""]
     if av2_rows:
         text += ["## A city never seen in training: Argoverse 2", "",
                  f"The AV2 scenarios with a ground-truth future in `../shared/data/av2` "

@@ -1,0 +1,52 @@
+"""scripts/make_results.py: the error breakdown of docs/results.md ("Where the error comes from")."""
+import importlib.util
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "make_results.py"
+spec = importlib.util.spec_from_file_location("make_results", SCRIPT)
+make_results = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(make_results)
+
+
+def test_summary_of_per_window_rows():
+    # (minFDE, forced, on the training target, in support, lane in top-k, mass within 2 m)
+    rows = [(1.0, 1.0, 0.2, 1, 1, 0.5), (3.0, 2.5, 0.1, 0, 1, 0.1), (0.5, 0.5, 0.3, 1, 0, 0.3)]
+    s = make_results.summarize_error_rows("part", rows)
+    assert s["count"] == 3
+    assert s["minFDE"] == pytest.approx(1.5)
+    assert s["median"] == pytest.approx(1.0)
+    assert s["over_threshold"] == pytest.approx(1 / 3)       # only 3.0 m is beyond 2 m
+    assert s["share_over"] == pytest.approx(3.0 / 4.5)       # its share of the summed error
+    assert s["forced"] == pytest.approx(4.0 / 3)
+    assert s["ideal"] == pytest.approx(0.2)
+    assert s["in_support"] == pytest.approx(2 / 3)
+    assert s["recall"] == pytest.approx(2 / 3)
+    assert s["mass"] == pytest.approx(0.3)
+    table = make_results.error_table([s], 6)
+    assert "| part | 3 | 1.500 | 1.000 | 33.3 % | 67 % | 1.333 | 0.200 | 67 % | 67 % | 30 % |" in table
+
+
+def test_error_sources_on_synthetic_scenes(tmp_path, small_cfg, synthetic_scenarios):
+    from gohome_training.datasets.samples import WindowSpec
+    from gohome_training.export import export_weights
+    from gohome_training.modules.gohome import GOHOME
+    import torch
+
+    torch.manual_seed(0)
+    weights = tmp_path / "small.safetensors"
+    export_weights(GOHOME(small_cfg), str(weights))
+    spec = WindowSpec(hist_steps=int(small_cfg["hist_steps"]), future_steps=int(small_cfg["future_steps"]),
+                      stride=10)
+    rows = make_results.error_sources(weights, {"synthetic": synthetic_scenarios}, spec, ["vehicle"])
+    assert len(rows) == 1 and rows[0]["count"] > 0
+    r = rows[0]
+    # On the Gaussian target the sampler's first pick is the ground truth's pixel, so the error is at
+    # most the distance from a point in a pixel to its centre.
+    assert r["ideal"] <= float(small_cfg["heatmap_resolution"]) / math.sqrt(2.0) + 1e-9
+    for key in ("over_threshold", "in_support", "recall", "mass"):
+        assert 0.0 <= r[key] <= 1.0
+    assert np.isfinite(r["minFDE"]) and r["forced"] >= 0.0
