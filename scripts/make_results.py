@@ -192,7 +192,7 @@ def error_sources(weights: Path, parts: Dict[str, list], spec: WindowSpec, class
 
     out = []
     for name, scenarios in parts.items():
-        rows = []
+        rows, vehicles = [], []
         for sc in scenarios:
             for s in enumerate_samples(sc, spec, require_future=True, classes=classes):
                 f = featurizer.featurize(s)
@@ -214,33 +214,50 @@ def error_sources(weights: Path, parts: Dict[str, list], spec: WindowSpec, class
                 rows.append((min_fde(heat, gt), min_fde(forced["heatmap"][0].numpy().astype(float), gt),
                              min_fde(ideal, gt), bool(support.any() and d[support].min() <= half_pixel),
                              bool(positive & top), float(heat[d <= MISS_THRESHOLD].sum() / max(heat.sum(), 1e-12))))
+                vehicles.append(f"{sc.name}/{s.target_id}")
         if rows:
-            out.append(summarize_error_rows(name, rows))
+            out.append(summarize_error_rows(name, rows, vehicles))
     return out
 
 
-def summarize_error_rows(name: str, rows: Sequence[tuple]) -> dict:
+def summarize_error_rows(name: str, rows: Sequence[tuple], vehicles: Sequence[str],
+                         resamples: int = 2000, seed: int = 0) -> dict:
     """rows: per window (minFDE, minFDE with the ground-truth lanes forced in, minFDE on the
     training target, ground truth in the support, a ground-truth lane in the top-k, heatmap mass
-    share within the miss threshold)."""
+    share within the miss threshold); vehicles: the window's vehicle. The 95 % intervals of minFDE
+    and MR resample whole vehicles (the windows of one vehicle are strongly correlated)."""
     a = np.asarray(rows, float)
     fde = a[:, 0]
     miss = fde > MISS_THRESHOLD
-    return dict(part=name, count=len(a), minFDE=float(fde.mean()), median=float(np.median(fde)),
-                over_threshold=float(miss.mean()), share_over=float(fde[miss].sum() / fde.sum()),
+    _, group = np.unique(np.asarray(vehicles), return_inverse=True)
+    n_groups = int(group.max()) + 1
+    count = np.bincount(group, minlength=n_groups).astype(float)
+    fde_sum = np.bincount(group, weights=fde, minlength=n_groups)
+    miss_sum = np.bincount(group, weights=miss.astype(float), minlength=n_groups)
+    pick = np.random.default_rng(seed).integers(0, n_groups, size=(resamples, n_groups))
+    n = count[pick].sum(1)
+    fde_ci = np.percentile(fde_sum[pick].sum(1) / n, [2.5, 97.5])
+    mr_ci = np.percentile(miss_sum[pick].sum(1) / n, [2.5, 97.5])
+    return dict(part=name, count=len(a), vehicles=n_groups, minFDE=float(fde.mean()),
+                minFDE_ci=tuple(float(v) for v in fde_ci), median=float(np.median(fde)),
+                over_threshold=float(miss.mean()), MR_ci=tuple(float(v) for v in mr_ci),
+                share_over=float(fde[miss].sum() / fde.sum()),
                 forced=float(a[:, 1].mean()), ideal=float(a[:, 2].mean()),
                 in_support=float(a[:, 3].mean()), recall=float(a[:, 4].mean()), mass=float(a[:, 5].mean()))
 
 
 def error_table(rows: List[dict], k: int) -> str:
-    out = [f"| part | targets | minFDE{k} | median | MR{k} | share of the sum from misses | "
+    out = [f"| part | windows (vehicles) | minFDE{k} (95 % interval) | median | MR{k} (95 % interval) | share of the sum from misses | "
            f"minFDE{k}, ground-truth lanes forced into the top-k | minFDE{k}, sampler on the training "
            "target | ground truth in the support | a ground-truth lane in the top-k | heatmap mass "
            f"within {MISS_THRESHOLD:g} m of the ground truth |",
            "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        out.append(f"| {r['part']} | {r['count']} | {r['minFDE']:.3f} | {r['median']:.3f} | "
-                   f"{100 * r['over_threshold']:.1f} % | {100 * r['share_over']:.0f} % | {r['forced']:.3f} | "
+        lo, hi = r["minFDE_ci"]
+        mlo, mhi = r["MR_ci"]
+        out.append(f"| {r['part']} | {r['count']} ({r['vehicles']}) | {r['minFDE']:.3f} ({lo:.3f} to {hi:.3f}) | "
+                   f"{r['median']:.3f} | {100 * r['over_threshold']:.1f} % ({100 * mlo:.1f} to {100 * mhi:.1f} %) | "
+                   f"{100 * r['share_over']:.0f} % | {r['forced']:.3f} | "
                    f"{r['ideal']:.3f} | {100 * r['in_support']:.0f} % | {100 * r['recall']:.0f} % | "
                    f"{100 * r['mass']:.0f} % |")
     return "\n".join(out)
@@ -347,7 +364,10 @@ def main() -> int:
                  f"own settings (top_k {int(cfg.top_k)}, radius {float(cfg.sampler_radius):g} m). "
                  "Misses: end-point error above "
                  f"{MISS_THRESHOLD:g} m. The training target is the Gaussian of the focal loss "
-                 "(docs/architecture.md, Training).", "",
+                 "(docs/architecture.md, Training). The 95 % intervals resample whole vehicles "
+                 "(2000 bootstrap draws): they show how far a number on so few vehicles can move by "
+                 "chance. The validation part is the same set of windows as the INTERACTION rows of "
+                 "the first table.", "",
                  error_table(sources, int(cfg.num_modes)), "",
                  f"- Training against validation part: minFDE{int(cfg.num_modes)} {tr['minFDE']:.2f} m "
                  f"against {va['minFDE']:.2f} m. " + (

@@ -15,8 +15,8 @@ spec.loader.exec_module(make_results)
 def test_summary_of_per_window_rows():
     # (minFDE, forced, on the training target, in support, lane in top-k, mass within 2 m)
     rows = [(1.0, 1.0, 0.2, 1, 1, 0.5), (3.0, 2.5, 0.1, 0, 1, 0.1), (0.5, 0.5, 0.3, 1, 0, 0.3)]
-    s = make_results.summarize_error_rows("part", rows)
-    assert s["count"] == 3
+    s = make_results.summarize_error_rows("part", rows, ["a", "b", "a"])
+    assert s["count"] == 3 and s["vehicles"] == 2
     assert s["minFDE"] == pytest.approx(1.5)
     assert s["median"] == pytest.approx(1.0)
     assert s["over_threshold"] == pytest.approx(1 / 3)       # only 3.0 m is beyond 2 m
@@ -26,8 +26,23 @@ def test_summary_of_per_window_rows():
     assert s["in_support"] == pytest.approx(2 / 3)
     assert s["recall"] == pytest.approx(2 / 3)
     assert s["mass"] == pytest.approx(0.3)
+    # Resampling the 2 vehicles can only give: a twice (mean 0.75, no miss), b twice (3.0, all
+    # missed) or both (1.5, a third missed); the intervals lie within those extremes.
+    lo, hi = s["minFDE_ci"]
+    assert 0.75 - 1e-9 <= lo <= 1.5 <= hi <= 3.0 + 1e-9 and lo < hi
+    mlo, mhi = s["MR_ci"]
+    assert 0.0 <= mlo <= 1 / 3 <= mhi <= 1.0 and mlo < mhi
+    assert s == make_results.summarize_error_rows("part", rows, ["a", "b", "a"])  # seeded
     table = make_results.error_table([s], 6)
-    assert "| part | 3 | 1.500 | 1.000 | 33.3 % | 67 % | 1.333 | 0.200 | 67 % | 67 % | 30 % |" in table
+    assert (f"| part | 3 (2) | 1.500 ({lo:.3f} to {hi:.3f}) | 1.000 | 33.3 % ({100 * mlo:.1f} to "
+            f"{100 * mhi:.1f} %) | 67 % | 1.333 | 0.200 | 67 % | 67 % | 30 % |") in table
+
+
+def test_interval_is_a_point_when_every_vehicle_has_the_same_errors():
+    rows = [(1.2, 1.2, 0.1, 1, 1, 0.4)] * 4
+    s = make_results.summarize_error_rows("part", rows, ["a", "b", "c", "d"])
+    assert s["minFDE_ci"] == pytest.approx((1.2, 1.2))
+    assert s["MR_ci"] == pytest.approx((0.0, 0.0))
 
 
 def test_error_sources_on_synthetic_scenes(tmp_path, small_cfg, synthetic_scenarios):
