@@ -9,6 +9,8 @@
 #   (scripts/tune_sampler.py, scripts/choose_settings.py). The model with the better choice becomes
 #   the default (models/gohome_interaction.safetensors), the other the second ensemble member.
 #   scripts/train_default_model.sh [OUT_DIR]
+# GOHOME_TRAIN_DEVICE=cuda (train.device, docs/training.md "On a GPU") trains every stage on the GPU;
+# the default is cpu, the path the model card's times were measured on.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # shellcheck disable=SC1091
@@ -21,7 +23,8 @@ wait_all() {
   for pid in $(jobs -p); do wait "$pid" || rc=$?; done
   return "$rc"
 }
-common=(data=splits:train val_data=splits:val eval.max_samples=300 train.progress=false)
+common=(data=splits:train val_data=splits:val eval.max_samples=300 train.progress=false
+        "train.device=${GOHOME_TRAIN_DEVICE:-cpu}")
 
 gohome-train "${common[@]}" samples.stride=10 train.epochs=6 'train.lr_milestones=[2,3,4,5]' \
   seed=0 out_dir="$out/stage1"
