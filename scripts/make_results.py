@@ -176,7 +176,7 @@ def error_sources(weights: Path, parts: Dict[str, list], spec: WindowSpec, class
     from gohome_training.data import collate
     from gohome_training.export import load_weights
     from gohome_training.losses.losses import DEFAULT_HEATMAP_SIGMA, gaussian_window
-    from gohome_training.modules.gohome import greedy_sample
+    from gohome_training.modules.gohome import greedy_sample, nearest_end_distance
 
     model = load_weights(str(weights)).eval()
     cfg, grid = model.cfg, model.grid
@@ -187,8 +187,7 @@ def error_sources(weights: Path, parts: Dict[str, list], spec: WindowSpec, class
     half_pixel = grid.resolution / np.sqrt(2.0)
 
     def min_fde(heat, gt):
-        ends = greedy_sample(heat, grid, k, radius)
-        return min((np.hypot(e["x"] - gt[0], e["y"] - gt[1]) for e in ends), default=np.inf)
+        return nearest_end_distance(greedy_sample(heat, grid, k, radius), gt)
 
     out = []
     for name, scenarios in parts.items():

@@ -26,7 +26,7 @@ from gohome_training.data import collate
 from gohome_training.datasets.samples import WindowSpec, enumerate_samples
 from gohome_training.datasets.splits import load_split
 from gohome_training.export import load_weights, with_settings
-from gohome_training.modules.gohome import greedy_sample
+from gohome_training.modules.gohome import greedy_sample, nearest_end_distance
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -71,7 +71,7 @@ def main() -> int:
             gt = f["gt_future"][-1].astype(float)
             for r in args.radius:
                 ends = greedy_sample(heat, models[0].grid, k_modes, r)
-                fde = min((np.hypot(e["x"] - gt[0], e["y"] - gt[1]) for e in ends), default=np.inf)
+                fde = nearest_end_distance(ends, gt)
                 results.setdefault((top_k, r), {}).setdefault(ds, []).append(fde)
         print(f"top_k {top_k} done ({time.time() - t0:.0f} s)")
 

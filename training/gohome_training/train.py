@@ -29,7 +29,7 @@ from torch import nn
 from .core import model_config
 from .data import SampleDataset, collate, enumerate_samples, load_source
 from .losses import GohomeLoss
-from .modules.gohome import GOHOME, greedy_sample
+from .modules.gohome import GOHOME, greedy_sample, nearest_end_distance
 
 DEFAULT_CONFIG = Path(__file__).resolve().parents[1] / "configs" / "default.yaml"
 
@@ -178,7 +178,7 @@ def evaluate(model: GOHOME, loader, loss_fn: GohomeLoss, max_samples: int, miss_
                 continue
             ends = greedy_sample(heat[i], model.grid, num_modes, radius)
             gt = cpu_batch["gt_future"][i, -1].numpy().astype(np.float64)
-            d = min((math.hypot(e["x"] - gt[0], e["y"] - gt[1]) for e in ends), default=float("inf"))
+            d = nearest_end_distance(ends, gt)
             fde.append(d)
             miss.append(float(d > miss_threshold))
     model.train()

@@ -65,3 +65,11 @@ def test_error_sources_on_synthetic_scenes(tmp_path, small_cfg, synthetic_scenar
     for key in ("over_threshold", "in_support", "recall", "mass"):
         assert 0.0 <= r[key] <= 1.0
     assert np.isfinite(r["minFDE"]) and r["forced"] >= 0.0
+
+
+def test_nearest_end_distance():
+    from gohome_training.modules.gohome import nearest_end_distance
+    ends = [{"x": 3.0, "y": 4.0}, {"x": -1.0, "y": 0.0}, {"x": 10.0, "y": 10.0}]
+    assert nearest_end_distance(ends, (0.0, 0.0)) == pytest.approx(1.0)
+    assert nearest_end_distance(ends, np.array([3.0, 1.0])) == pytest.approx(3.0)
+    assert nearest_end_distance([], (0.0, 0.0)) == math.inf

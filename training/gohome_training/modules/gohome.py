@@ -6,8 +6,9 @@ safetensors names, so `state_dict()` is what gohome-export writes.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import Dict, List, Mapping, Optional
+from typing import Dict, List, Mapping, Optional, Sequence
 
 import numpy as np
 import torch
@@ -256,3 +257,9 @@ def greedy_sample(heatmap: np.ndarray, grid: HeatmapGrid, k: int, radius: float)
     ends = _core.GreedySampler(float(radius)).sample(_core.Heatmap.from_dense(geo, values), int(k))
     return [dict(index=int(geo.index(e.x, e.y)), x=float(e.x), y=float(e.y), mass=float(e.mass),
                  probability=float(e.probability)) for e in ends]
+
+
+def nearest_end_distance(ends: Sequence[Mapping], gt) -> float:
+    """Distance (m) from the point gt (x, y) to the nearest end point of greedy_sample's output:
+    the minFDE of the end points; inf when there is none."""
+    return min((math.hypot(e["x"] - gt[0], e["y"] - gt[1]) for e in ends), default=math.inf)
