@@ -234,6 +234,8 @@ std::vector<Prediction> Predictor::predict(const std::vector<Agent>& agents, dou
   if (!(options.max_lane_distance >= 0))
     throw InputError("predict: options.max_lane_distance must be >= 0, got " +
                      std::to_string(options.max_lane_distance));
+  if (!(options.parked_speed >= 0))  // NaN would silently turn the parked rule off
+    throw InputError("predict: options.parked_speed must be >= 0, got " + std::to_string(options.parked_speed));
   Impl& im = *impl_;
   std::vector<Prediction> out;
   out.reserve(target_ids.size());

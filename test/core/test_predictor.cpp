@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <string>
 
 #include <unistd.h>
@@ -242,6 +243,25 @@ TEST_F(PredictorTest, StationaryTargetOffTheLanesFallsBackAsParked) {
   PredictOptions off;
   off.parked_speed = 0.0;
   EXPECT_FALSE(predictor.predict(agents, kNow, {900001}, off)[0].fallback);
+}
+
+TEST_F(PredictorTest, RejectsNegativeOrNanOptions) {
+  Predictor predictor({*weights_});
+  predictor.set_map(scene_->lanelets);
+  const int64_t id = live_vehicles(predictor).front();
+  for (double bad : {-1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    PredictOptions lane;
+    lane.max_lane_distance = bad;
+    EXPECT_THROW(predictor.predict(scene_->agents, kNow, {id}, lane), InputError);
+    PredictOptions parked;
+    parked.parked_speed = bad;
+    try {
+      predictor.predict(scene_->agents, kNow, {id}, parked);
+      ADD_FAILURE() << "parked_speed " << bad << " accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("parked_speed"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST_F(PredictorTest, EmptyMapFallsBack) {
