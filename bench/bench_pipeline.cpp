@@ -121,7 +121,7 @@ int main(int argc, char** argv) {
     Predictor predictor({weights_path});
     if (!temp_file.empty()) std::filesystem::remove(temp_file);
     const Featurizer featurizer(cfg);
-    GreedySampler sampler(cfg.sampler_radius);
+    GreedySampler sampler(cfg.sampler_radius, cfg.sampler_mean_shift_steps);
     std::printf("config: C=%d, top_k=%d, heatmap %dx%d @ %.2f m, max_lanes=%d, K=%d; reps=%d, 1 thread\n",
                 cfg.channels, cfg.top_k, cfg.heatmap_rows, cfg.heatmap_cols, cfg.heatmap_resolution,
                 cfg.max_lanes, cfg.num_modes, reps);

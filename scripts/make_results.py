@@ -180,14 +180,14 @@ def error_sources(weights: Path, parts: Dict[str, list], spec: WindowSpec, class
 
     model = load_weights(str(weights)).eval()
     cfg, grid = model.cfg, model.grid
-    k, radius = int(cfg["num_modes"]), float(cfg["sampler_radius"])
+    k, radius, steps = int(cfg["num_modes"]), float(cfg["sampler_radius"]), int(cfg["sampler_mean_shift_steps"])
     featurizer = Featurizer(cfg)
     centers = grid.centers()
     centers_t = torch.as_tensor(centers, dtype=torch.float32)
     half_pixel = grid.resolution / np.sqrt(2.0)
 
     def min_fde(heat, gt):
-        return nearest_end_distance(greedy_sample(heat, grid, k, radius), gt)
+        return nearest_end_distance(greedy_sample(heat, grid, k, radius, steps), gt)
 
     out = []
     for name, scenarios in parts.items():

@@ -5,7 +5,7 @@
 #   stage 2: two fine-tunes of stage 1 (seeds 0 and 1, in parallel, one core each) on every 0.1 s
 #            window plus its mirrored copy, 16000 random windows per epoch, 6 epochs;
 #   stage 3: each stage-2 model trained on for 5 more epochs at half the learning rate;
-#   then, per model, top_k and sampler_radius chosen on the validation split
+#   then, per model, top_k, sampler_radius and sampler_mean_shift_steps chosen on the validation split
 #   (scripts/tune_sampler.py, scripts/choose_settings.py). The model with the better choice becomes
 #   the default (models/gohome_interaction.safetensors), the other the second ensemble member.
 #   scripts/train_default_model.sh [OUT_DIR]
@@ -53,21 +53,21 @@ done
 wait_all
 # Per model: the lowest INTERACTION minFDE6 among the settings with MR6 <= 5 % (the project's
 # targets; all settings if none reaches it). The default is the model whose choice is better by the
-# same rule; the other keeps the default's radius, as an ensemble needs one sampler radius.
-read -r DEFAULT TOP_K RADIUS OTHER OTHER_TOP_K < <(python "$root/scripts/choose_settings.py" "$out/tuning_s0.json" "$out/tuning_s1.json")
-echo "default: seed $DEFAULT (top_k=$TOP_K sampler_radius=$RADIUS); seed $OTHER: top_k=$OTHER_TOP_K"
+# same rule; the other keeps the default's radius and steps, as an ensemble shares one sampler.
+read -r DEFAULT TOP_K RADIUS STEPS OTHER OTHER_TOP_K < <(python "$root/scripts/choose_settings.py" "$out/tuning_s0.json" "$out/tuning_s1.json")
+echo "default: seed $DEFAULT (top_k=$TOP_K sampler_radius=$RADIUS sampler_mean_shift_steps=$STEPS); seed $OTHER: top_k=$OTHER_TOP_K"
 default_model="$root/models/gohome_interaction.safetensors"
 other_model="$root/models/gohome_interaction_seed$OTHER.safetensors"
 rm -f "$root"/models/gohome_interaction_seed*.safetensors  # the previous second member
 gohome-export --checkpoint "$out/stage3_s$DEFAULT/checkpoint_last.pt" \
-  --set "top_k=$TOP_K" "sampler_radius=$RADIUS" --out "$default_model"
+  --set "top_k=$TOP_K" "sampler_radius=$RADIUS" "sampler_mean_shift_steps=$STEPS" --out "$default_model"
 gohome-export --checkpoint "$out/stage3_s$OTHER/checkpoint_last.pt" \
-  --set "top_k=$OTHER_TOP_K" "sampler_radius=$RADIUS" --out "$other_model"
+  --set "top_k=$OTHER_TOP_K" "sampler_radius=$RADIUS" "sampler_mean_shift_steps=$STEPS" --out "$other_model"
 {
   echo "# Sampler settings on the validation split"
   echo
-  echo "Default model (gohome_interaction.safetensors): seed $DEFAULT, top_k $TOP_K, radius $RADIUS m."
-  echo "Second ensemble member (gohome_interaction_seed$OTHER.safetensors): top_k $OTHER_TOP_K, radius $RADIUS m."
+  echo "Default model (gohome_interaction.safetensors): seed $DEFAULT, top_k $TOP_K, radius $RADIUS m, $STEPS mean-shift steps."
+  echo "Second ensemble member (gohome_interaction_seed$OTHER.safetensors): top_k $OTHER_TOP_K, radius $RADIUS m, $STEPS mean-shift steps."
   echo "Chosen by scripts/choose_settings.py."
   for seed in "$DEFAULT" "$OTHER"; do
     echo

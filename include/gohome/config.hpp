@@ -9,6 +9,7 @@
 namespace gohome {
 
 constexpr int kFormatVersion = 1;
+constexpr int kMaxMeanShiftSteps = 50;  // ModelConfig::sampler_mean_shift_steps
 constexpr int kLanePointDim = 5;   // x, y, tx, ty, width
 constexpr int kAgentStepDim = 6;   // x, y, speed, cos(yaw), sin(yaw), valid
 constexpr int kTargetStepDim = 3;  // x, y, valid
@@ -39,6 +40,7 @@ struct ModelConfig {
   double heatmap_origin_y = -96.0;
   int top_k = 20;
   double sampler_radius = 1.8;
+  int sampler_mean_shift_steps = 0;  // moves of each end point towards its mode (sampler.hpp)
   int num_modes = 6;
   int mlp_hidden = 64;
   double feature_scale = 0.1;  // metres -> model units

@@ -7,7 +7,7 @@
 namespace gohome {
 
 struct EndPoint {
-  double x = 0, y = 0;    // target frame, pixel centre
+  double x = 0, y = 0;    // target frame: the picked pixel's centre, moved by the mean-shift steps
   double mass = 0;        // heatmap mass captured by the disk when picked
   double probability = 0; // mass / sum of the picked masses
 };
@@ -20,15 +20,21 @@ struct EndPoint {
 // Picks are made in greedy order, so their masses never increase. When the mass runs out before
 // k picks (for example k larger than the number of separated modes) the call returns fewer points;
 // the caller decides how to fill the rest (the Predictor pads with physics modes at probability 0).
+// After the picks, `mean_shift_steps` flat-kernel mean-shift steps move each end point: to the
+// heatmap-weighted mean of the centres of the pixels within `radius` of it (the whole heatmap, not
+// the mass left after earlier picks; the same inclusive disk test). A disk centre is the best place
+// to count mass from, not the best point to report: the steps move it towards the mass's mode.
+// Masses and probabilities stay those of the picks.
 class GreedySampler {
  public:
-  explicit GreedySampler(double radius);
+  explicit GreedySampler(double radius, int mean_shift_steps = 0);
   // Works on heatmap.support only. Returns at most k end points (fewer when the mass runs out).
   // Reuses internal buffers between calls: no allocation after the first call for a geometry
   // (and an `out` whose capacity holds k). Throws InputError on a support that is not ascending
   // or out of range.
   int sample(const Heatmap& heatmap, int k, std::vector<EndPoint>& out);
   double radius() const { return radius_; }
+  int mean_shift_steps() const { return mean_shift_steps_; }
 
  private:
   // A disk as one contiguous column range per row offset.
@@ -37,10 +43,13 @@ class GreedySampler {
   };
   void prepare(const HeatmapGeometry& g);
   double disk_score(int row, int col) const;
+  // One mean-shift step of `e` on the heatmap's positive values; false when its disk is empty.
+  bool mean_shift(const Heatmap& heatmap, EndPoint& e) const;
   // The same sum from the row prefix sums of the first scoring pass.
   double prefix_disk_score(int row, int col) const;
 
   double radius_;
+  int mean_shift_steps_;
   // Dense rows*cols images, zero / -1 outside the current candidates and restored after each
   // call: the remaining mass per pixel, and the candidate slot of a pixel (O(1) lookups).
   std::vector<float> work_;

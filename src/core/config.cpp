@@ -38,6 +38,7 @@ const IntField kIntFields[] = {
     {"heatmap_rows", &ModelConfig::heatmap_rows},
     {"heatmap_cols", &ModelConfig::heatmap_cols},
     {"top_k", &ModelConfig::top_k},
+    {"sampler_mean_shift_steps", &ModelConfig::sampler_mean_shift_steps},
     {"num_modes", &ModelConfig::num_modes},
     {"mlp_hidden", &ModelConfig::mlp_hidden},
 };
@@ -109,6 +110,10 @@ void ModelConfig::validate() const {
   require_finite("heatmap_origin_y", heatmap_origin_y);
   require_positive("top_k", top_k);
   require_positive("sampler_radius", sampler_radius);
+  // The steps converge within a few; a large count is a typo that would stall every prediction.
+  if (sampler_mean_shift_steps < 0 || sampler_mean_shift_steps > kMaxMeanShiftSteps)
+    fail("sampler_mean_shift_steps", "must be in [0, " + std::to_string(kMaxMeanShiftSteps) + "] (got " +
+                                         std::to_string(sampler_mean_shift_steps) + ")");
   require_positive("num_modes", num_modes);
   require_positive("mlp_hidden", mlp_hidden);
   require_positive("feature_scale", feature_scale);

@@ -58,6 +58,7 @@ void check_consistent(const ModelConfig& a, const std::string& path_a, const Mod
   GOHOME_CHECK_FIELD(heatmap_origin_x);
   GOHOME_CHECK_FIELD(heatmap_origin_y);
   GOHOME_CHECK_FIELD(sampler_radius);
+  GOHOME_CHECK_FIELD(sampler_mean_shift_steps);
   GOHOME_CHECK_FIELD(num_modes);
   GOHOME_CHECK_FIELD(feature_scale);
   GOHOME_CHECK_FIELD(classes);
@@ -111,7 +112,7 @@ struct Predictor::Impl {
         ensemble_weights(std::move(weights)),
         featurizer(models.front().config()),
         workspaces(models.size()),
-        sampler(models.front().config().sampler_radius) {
+        sampler(models.front().config().sampler_radius, models.front().config().sampler_mean_shift_steps) {
     for (const Workspace& ws : workspaces) heatmap_ptrs.push_back(&ws.heatmap);
     ends.reserve(models.front().config().num_modes);
   }

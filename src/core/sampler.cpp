@@ -29,9 +29,41 @@ void disk_spans(double radius_px, std::vector<Span>& out) {
 
 }  // namespace
 
-GreedySampler::GreedySampler(double radius) : radius_(radius) {
+GreedySampler::GreedySampler(double radius, int mean_shift_steps)
+    : radius_(radius), mean_shift_steps_(mean_shift_steps) {
   if (!(radius >= 0) || !std::isfinite(radius))
     throw InputError("GreedySampler: radius must be finite and >= 0, got " + std::to_string(radius));
+  if (mean_shift_steps < 0)
+    throw InputError("GreedySampler: mean_shift_steps must be >= 0, got " + std::to_string(mean_shift_steps));
+}
+
+bool GreedySampler::mean_shift(const Heatmap& heatmap, EndPoint& e) const {
+  const HeatmapGeometry& g = heatmap.geometry;
+  // In pixel units, relative to pixel (0, 0)'s centre.
+  const double px = (e.x - g.origin_x) / g.resolution - 0.5, py = (e.y - g.origin_y) / g.resolution - 0.5;
+  const double r = radius_ / g.resolution, limit = r * r + kDiskEpsilon;
+  const int r0 = std::max(static_cast<int>(std::ceil(py - r - 1e-6)), 0);
+  const int r1 = std::min(static_cast<int>(std::floor(py + r + 1e-6)), g.rows - 1);
+  double sum_w = 0, sum_x = 0, sum_y = 0;
+  for (int row = r0; row <= r1; ++row) {
+    const double dy = row - py, left = limit - dy * dy;
+    if (left < 0) continue;
+    const double half = std::sqrt(left);
+    const int c0 = std::max(static_cast<int>(std::ceil(px - half - 1e-6)), 0);
+    const int c1 = std::min(static_cast<int>(std::floor(px + half + 1e-6)), g.cols - 1);
+    const float* line = &heatmap.values[static_cast<size_t>(row) * g.cols];
+    for (int col = c0; col <= c1; ++col) {
+      const double dx = col - px, w = line[col];
+      if (!(w > 0) || dx * dx + dy * dy > limit) continue;  // the exact test at the edges
+      sum_w += w;
+      sum_x += w * col;
+      sum_y += w * row;
+    }
+  }
+  if (!(sum_w > 0)) return false;
+  e.x = g.origin_x + (sum_x / sum_w + 0.5) * g.resolution;
+  e.y = g.origin_y + (sum_y / sum_w + 0.5) * g.resolution;
+  return true;
 }
 
 void GreedySampler::prepare(const HeatmapGeometry& g) {
@@ -174,7 +206,13 @@ int GreedySampler::sample(const Heatmap& heatmap, int k, std::vector<EndPoint>& 
         if (slots[cc] >= 0) score_[slots[cc]] = disk_score(r, cc);
     }
   }
-  for (EndPoint& e : out) e.probability = e.mass / total;
+  for (EndPoint& e : out) {
+    e.probability = e.mass / total;
+    // The disk around a pick holds mass, and a weighted mean of points in a disk always has one of
+    // them within the radius: a step finds an empty disk only through rounding.
+    for (int step = 0; step < mean_shift_steps_; ++step)
+      if (!mean_shift(heatmap, e)) break;
+  }
   for (int s = 0; s < n; ++s) {
     work_[cand_pixel_[s]] = 0.f;
     slot_of_pixel_[cand_pixel_[s]] = -1;

@@ -276,6 +276,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("heatmap_origin_y", &ModelConfig::heatmap_origin_y)
       .def_readwrite("top_k", &ModelConfig::top_k)
       .def_readwrite("sampler_radius", &ModelConfig::sampler_radius)
+      .def_readwrite("sampler_mean_shift_steps", &ModelConfig::sampler_mean_shift_steps)
       .def_readwrite("num_modes", &ModelConfig::num_modes)
       .def_readwrite("mlp_hidden", &ModelConfig::mlp_hidden)
       .def_readwrite("feature_scale", &ModelConfig::feature_scale)
@@ -562,8 +563,9 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("probability", &EndPoint::probability);
 
   py::class_<GreedySampler>(m, "GreedySampler")
-      .def(py::init<double>())
+      .def(py::init<double, int>(), py::arg("radius"), py::arg("mean_shift_steps") = 0)
       .def_property_readonly("radius", &GreedySampler::radius)
+      .def_property_readonly("mean_shift_steps", &GreedySampler::mean_shift_steps)
       .def("sample", [](GreedySampler& s, const Heatmap& h, int k) {
         std::vector<EndPoint> out;
         s.sample(h, k, out);

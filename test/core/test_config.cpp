@@ -39,6 +39,7 @@ ModelConfig unusual_config() {
   c.heatmap_origin_y = -41.0;
   c.top_k = 3;
   c.sampler_radius = 2.1;
+  c.sampler_mean_shift_steps = 3;
   c.num_modes = 4;
   c.mlp_hidden = 33;
   c.feature_scale = 0.05;
@@ -86,6 +87,7 @@ TEST(Config, RoundTripKeepsEveryField) {
   EXPECT_EQ(b.heatmap_origin_y, -41.0);
   EXPECT_EQ(b.top_k, 3);
   EXPECT_EQ(b.sampler_radius, 2.1);
+  EXPECT_EQ(b.sampler_mean_shift_steps, 3);
   EXPECT_EQ(b.num_modes, 4);
   EXPECT_EQ(b.mlp_hidden, 33);
   EXPECT_EQ(b.feature_scale, 0.05);
@@ -98,13 +100,14 @@ TEST(Config, RoundTripKeepsEveryField) {
 
 TEST(Config, JsonHasExactlyTheConfigKeys) {
   const json j = json::parse(ModelConfig().to_json());
-  EXPECT_EQ(j.size(), 27u);  // the fields of ModelConfig, counted in config.hpp
+  EXPECT_EQ(j.size(), 28u);  // the fields of ModelConfig, counted in config.hpp
   EXPECT_EQ(j.at("channels"), 64);
   EXPECT_EQ(j.at("classes"), json::array({"vehicle"}));
 }
 
 TEST(Config, MissingKeyIsNamed) {
-  for (const char* key : {"channels", "dt", "classes", "format_version", "heatmap_origin_y"}) {
+  for (const char* key :
+       {"channels", "dt", "classes", "format_version", "heatmap_origin_y", "sampler_mean_shift_steps"}) {
     json j = json::parse(ModelConfig().to_json());
     j.erase(key);
     expect_config_error_naming(j.dump(), key);
@@ -164,6 +167,11 @@ TEST(Config, ValidateNamesTheInconsistentField) {
   c = ModelConfig();
   c.classes.clear();
   expect_named(c, "classes");
+  for (int bad : {-1, gohome::kMaxMeanShiftSteps + 1}) {
+    c = ModelConfig();
+    c.sampler_mean_shift_steps = bad;
+    expect_named(c, "sampler_mean_shift_steps");
+  }
   // from_json validates too: a well-typed but inconsistent value is rejected, named.
   json j = json::parse(ModelConfig().to_json());
   j["lane_points"] = 1;

@@ -111,6 +111,63 @@ TEST(GreedySampler, FarModesAreBothFoundWithProportionalProbabilities) {
   EXPECT_GE(out[0].mass, out[1].mass);
 }
 
+TEST(GreedySampler, MeanShiftMovesToTheDiskMeanAndKeepsTheMasses) {
+  const auto g = make_geometry(50, 50, 0.5);
+  Builder b(g);
+  b.set(20, 20, 1.0f).set(20, 22, 0.8f)  // one disk (r = 1.5 m) holds both
+      .set(20, 21, -0.5f)                // no mass: ignored by the steps too
+      .set(40, 40, 0.3f);
+  for (int steps : {1, 3}) {
+    SCOPED_TRACE(steps);
+    GreedySampler sampler(1.5, steps);
+    std::vector<EndPoint> out;
+    ASSERT_EQ(sampler.sample(b.h, 6, out), 2);
+    // Picked at (20, 20) as without steps; it moves 0.8 / 1.8 of the 1 m between the two pixels.
+    // Both stay inside the moved disk, so further steps stay there.
+    EXPECT_NEAR(out[0].x, cx(g, 20) + 1.0 * 0.8 / 1.8, 1e-6);
+    EXPECT_NEAR(out[0].y, cy(g, 20), 1e-12);
+    EXPECT_NEAR(out[0].mass, 1.8, 1e-6);
+    EXPECT_NEAR(out[1].x, cx(g, 40), 1e-12);  // a lone pixel is its own mean
+    EXPECT_NEAR(out[1].y, cy(g, 40), 1e-12);
+    EXPECT_NEAR(out[0].probability, 1.8 / 2.1, 1e-6);
+  }
+}
+
+TEST(GreedySampler, MeanShiftUsesTheWholeHeatmapStepByStep) {
+  const auto g = make_geometry(10, 30, 0.5);
+  Builder b(g);
+  // Row 5, 1 m apart; r = 1 m (2 px). Scores: col 10: 1.6, col 12: 2.1, col 14: 1.5, col 16: 0.9.
+  // Picks: col 12 (takes cols 10..14), then col 14 (0.4, tied with col 16 and the lower index).
+  b.set(5, 10, 1.0f).set(5, 12, 0.6f).set(5, 14, 0.5f).set(5, 16, 0.4f);
+  auto cols_of = [&](int steps) {
+    std::vector<EndPoint> out;
+    GreedySampler(1.0, steps).sample(b.h, 6, out);
+    std::vector<double> cols;
+    for (const auto& e : out) {
+      EXPECT_NEAR(e.y, cy(g, 5), 1e-12);
+      cols.push_back((e.x - cx(g, 0)) / 0.5);  // fractional column
+    }
+    return cols;
+  };
+  const auto c0 = cols_of(0), c1 = cols_of(1), c2 = cols_of(2);
+  ASSERT_EQ(c0.size(), 2u);
+  ASSERT_EQ(c1.size(), 2u);
+  ASSERT_EQ(c2.size(), 2u);
+  EXPECT_NEAR(c0[0], 12, 1e-9);
+  EXPECT_NEAR(c0[1], 14, 1e-9);
+  // Step 1: cols 10..14 -> (10*1.0 + 12*0.6 + 14*0.5) / 2.1; cols 12..16 -> (7.2 + 7 + 6.4) / 1.5.
+  // The second mean counts the mass the first pick took: the whole heatmap, not what is left.
+  EXPECT_NEAR(c1[0], 24.2 / 2.1, 1e-6);
+  EXPECT_NEAR(c1[1], 20.6 / 1.5, 1e-6);
+  // Step 2: from 11.52 the disk holds cols 10 and 12; from 13.73 it holds cols 12 and 14.
+  EXPECT_NEAR(c2[0], 17.2 / 1.6, 1e-6);
+  EXPECT_NEAR(c2[1], 14.2 / 1.1, 1e-6);
+}
+
+TEST(GreedySampler, RejectsNegativeMeanShiftSteps) {
+  EXPECT_THROW(GreedySampler(1.0, -1), gohome::InputError);
+}
+
 TEST(GreedySampler, KLimitsThePicks) {
   const auto g = make_geometry(60, 60, 0.5);
   Builder b(g);
@@ -185,7 +242,9 @@ TEST(GreedySampler, RejectsUnsortedSupport) {
 
 // Brute force on the full image: candidates are the initially non-zero pixels, scores are
 // recomputed over every pixel of the image at every step.
-std::vector<EndPoint> reference(const Heatmap& h, double r, int k) {
+// Then `steps` mean-shift steps per point: the mean of the centres of the positive pixels within r,
+// weighted by the heatmap (from the spec: every pixel of the image is tested).
+std::vector<EndPoint> reference(const Heatmap& h, double r, int k, int steps = 0) {
   const auto& g = h.geometry;
   std::vector<double> img(h.values.begin(), h.values.end());
   std::vector<int> cands;
@@ -218,6 +277,19 @@ std::vector<EndPoint> reference(const Heatmap& h, double r, int k) {
   double total = 0;
   for (auto& e : out) total += e.mass;
   for (auto& e : out) e.probability = e.mass / total;
+  const double limit = (r / g.resolution) * (r / g.resolution) + 1e-9;
+  for (auto& e : out)
+    for (int step = 0; step < steps; ++step) {
+      double w = 0, wx = 0, wy = 0;
+      for (int q = 0; q < g.rows * g.cols; ++q) {
+        const double x = cx(g, q % g.cols), y = cy(g, q / g.cols), v = h.values[q];
+        const double dx = (x - e.x) / g.resolution, dy = (y - e.y) / g.resolution;
+        if (v > 0 && dx * dx + dy * dy <= limit) w += v, wx += v * x, wy += v * y;
+      }
+      if (w <= 0) break;
+      e.x = wx / w;
+      e.y = wy / w;
+    }
   return out;
 }
 
@@ -226,6 +298,7 @@ TEST(GreedySampler, MatchesBruteForceOnRandomSparseHeatmaps) {
   const auto g = make_geometry(48, 56, 0.5);
   GreedySampler sampler(1.8);  // one sampler for every case: buffers must be restored
   GreedySampler sampler_r1(1.0);
+  GreedySampler shift(1.8, 1), shift_r1(1.0, 3);
   std::vector<EndPoint> out;
   for (int trial = 0; trial < 30; ++trial) {
     Heatmap h;
@@ -250,13 +323,15 @@ TEST(GreedySampler, MatchesBruteForceOnRandomSparseHeatmaps) {
     h.support = pix;
 
     const int k = 1 + trial % 8;
-    for (auto* s : {&sampler, &sampler_r1}) {
-      const auto ref = reference(h, s->radius(), k);
+    for (auto* s : {&sampler, &sampler_r1, &shift, &shift_r1}) {
+      const auto ref = reference(h, s->radius(), k, s->mean_shift_steps());
       const int n = s->sample(h, k, out);
       ASSERT_EQ(n, static_cast<int>(ref.size())) << "trial " << trial << " r " << s->radius();
+      // Disk centres are exact; means are sums taken in another order.
+      const double tol = s->mean_shift_steps() > 0 ? 1e-9 : 0.0;
       for (int i = 0; i < n; ++i) {
-        EXPECT_DOUBLE_EQ(out[i].x, ref[i].x) << "trial " << trial << " pick " << i;
-        EXPECT_DOUBLE_EQ(out[i].y, ref[i].y) << "trial " << trial << " pick " << i;
+        EXPECT_NEAR(out[i].x, ref[i].x, tol) << "trial " << trial << " pick " << i;
+        EXPECT_NEAR(out[i].y, ref[i].y, tol) << "trial " << trial << " pick " << i;
         EXPECT_NEAR(out[i].mass, ref[i].mass, 1e-6 * (1 + ref[i].mass));
         EXPECT_NEAR(out[i].probability, ref[i].probability, 1e-6);
       }
@@ -303,6 +378,11 @@ TEST(GreedySampler, DoesNotAllocateAfterTheFirstCallOfAGeometry) {
   const int n = sampler.sample(b.h, 6, out);
   EXPECT_EQ(g_allocations.load() - before, 0);
   EXPECT_EQ(n, 6);
+  GreedySampler shift(1.8, 3);
+  shift.sample(a.h, 6, out);
+  const long shift_before = g_allocations.load();
+  EXPECT_EQ(shift.sample(b.h, 6, out), 6);
+  EXPECT_EQ(g_allocations.load() - shift_before, 0);
 }
 
 }  // namespace

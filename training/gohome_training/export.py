@@ -2,7 +2,7 @@
 
     gohome-export --checkpoint runs/x/checkpoint_last.pt --out model.safetensors
     gohome-export --random-seed 0 --model channels=16 --out tiny.safetensors --golden tiny.golden.json
-    gohome-export --checkpoint runs/x/checkpoint_last.pt --set sampler_radius=1.4 top_k=16 --out model.safetensors
+    gohome-export --checkpoint runs/x/checkpoint_last.pt --set sampler_radius=1.4 sampler_mean_shift_steps=2 top_k=16 --out model.safetensors
 
 The file's __metadata__ holds "format_version" ("1") and "gohome_config" (JSON with every
 gohome::ModelConfig key), as docs/architecture.md specifies; tensors are float32, contiguous.
@@ -37,7 +37,7 @@ GOLDEN_FORMAT = "gohome-golden-1"
 
 
 # Config keys that change inference only (no tensor shape): chosen on validation after training.
-INFERENCE_KEYS = frozenset({"sampler_radius", "top_k"})
+INFERENCE_KEYS = frozenset({"sampler_radius", "sampler_mean_shift_steps", "top_k"})
 
 
 def with_settings(model: GOHOME, settings: Mapping) -> GOHOME:
@@ -77,9 +77,13 @@ def load_weights(path: str) -> GOHOME:
     return model
 
 
+# Inference keys added after checkpoints were written, with the value those checkpoints ran with.
+_LATER_KEYS = {"sampler_mean_shift_steps": 0}
+
+
 def load_checkpoint(path: str) -> GOHOME:
     ckpt = torch.load(path, map_location="cpu", weights_only=False)
-    model = GOHOME(ckpt["model_config"])
+    model = GOHOME({**_LATER_KEYS, **ckpt["model_config"]})
     model.load_state_dict(ckpt["model"])
     return model
 
@@ -144,7 +148,8 @@ def torch_reference(model: GOHOME, featurizer: Featurizer, sample: Sample) -> di
     batch = collate([feats])
     out = model(batch)
     heat = out["heatmap"][0].numpy()
-    ends = greedy_sample(heat, model.grid, int(model.cfg["num_modes"]), float(model.cfg["sampler_radius"]))
+    ends = greedy_sample(heat, model.grid, int(model.cfg["num_modes"]), float(model.cfg["sampler_radius"]),
+                         int(model.cfg["sampler_mean_shift_steps"]))
     end_xy = torch.tensor([[[e["x"], e["y"]] for e in ends]], dtype=torch.float32).reshape(1, -1, 2)
     traj = model.complete(batch["target_hist"], end_xy)[0].numpy() if ends else np.zeros((0, model.future_steps, 2))
     top = out["top_lanes"][0]

@@ -134,6 +134,7 @@ class TorchBackend:
         self.featurizer = Featurizer(cfg)
         self.future_steps, self.dt = int(cfg["future_steps"]), float(cfg["dt"])
         self.k, self.radius = int(cfg["num_modes"]), float(cfg["sampler_radius"])
+        self.mean_shift_steps = int(cfg["sampler_mean_shift_steps"])
         self.fallbacks = 0
 
     def predict(self, scenario: Scenario, samples: Sequence[Sample]) -> List[Prediction]:
@@ -151,7 +152,7 @@ class TorchBackend:
             batch = self._collate([f])
             with torch.no_grad():
                 heat = sum(w * m(batch)["heatmap"][0].numpy() for w, m in zip(self.weights, self.models))
-                ends = self._sample(heat, self.models[0].grid, self.k, self.radius)
+                ends = self._sample(heat, self.models[0].grid, self.k, self.radius, self.mean_shift_steps)
                 xy = torch.tensor([[[e["x"], e["y"]] for e in ends]], dtype=torch.float32).reshape(1, -1, 2)
                 local = self.models[0].complete(batch["target_hist"], xy)[0].numpy().astype(float)
             x, y, yaw = (float(v) for v in f["frame"])

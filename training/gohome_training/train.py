@@ -153,7 +153,8 @@ def _dist_info():
 
 @torch.no_grad()
 def evaluate(model: GOHOME, loader, loss_fn: GohomeLoss, max_samples: int, miss_threshold: float,
-             num_modes: int, radius: float, device: torch.device = torch.device("cpu")) -> Dict[str, float]:
+             num_modes: int, radius: float, mean_shift_steps: int,
+             device: torch.device = torch.device("cpu")) -> Dict[str, float]:
     """Validation losses (true top-k, no forcing) and sampler metrics on up to max_samples."""
     model.eval()
     sums: Dict[str, float] = {}
@@ -176,7 +177,7 @@ def evaluate(model: GOHOME, loader, loss_fn: GohomeLoss, max_samples: int, miss_
                 recall.append(float(pos[top[top >= 0]].any()))
             if len(fde) >= max_samples:
                 continue
-            ends = greedy_sample(heat[i], model.grid, num_modes, radius)
+            ends = greedy_sample(heat[i], model.grid, num_modes, radius, mean_shift_steps)
             gt = cpu_batch["gt_future"][i, -1].numpy().astype(np.float64)
             d = nearest_end_distance(ends, gt)
             fde.append(d)
@@ -331,7 +332,7 @@ def run(cfg: Mapping, datasets=None) -> dict:
                 ecfg = cfg.get("eval", {})
                 val = evaluate(model, val_loader, loss_fn, int(ecfg.get("max_samples", 200)),
                                float(ecfg.get("miss_threshold", 2.0)), int(mcfg["num_modes"]),
-                               float(mcfg["sampler_radius"]), device)
+                               float(mcfg["sampler_radius"]), int(mcfg["sampler_mean_shift_steps"]), device)
                 metrics.update({f"val/{k}": v for k, v in val.items()})
             for k, v in metrics.items():
                 writer.add_scalar(k, v, epoch + 1)

@@ -7,12 +7,14 @@ import numpy as np
 from gohome_training.modules.gohome import HeatmapGrid
 
 
-def reference_greedy_sample(heatmap: np.ndarray, grid: HeatmapGrid, k: int, radius: float) -> List[dict]:
+def reference_greedy_sample(heatmap: np.ndarray, grid: HeatmapGrid, k: int, radius: float,
+                            mean_shift_steps: int = 0) -> List[dict]:
     """The MissRate greedy sampler of the spec, in numpy (an independent reference for tests only).
 
     heatmap: (rows*cols,) values. Candidates are the pixels non-zero at the start; a candidate's
-    score is the current heatmap mass over pixel centres within `radius` (inclusive). Returns at
-    most k dicts {x, y, mass, probability, index}.
+    score is the current heatmap mass over pixel centres within `radius` (inclusive). Then each
+    pick takes `mean_shift_steps` steps to the heatmap-weighted mean of the positive pixels' centres
+    within `radius`. Returns at most k dicts {x, y, mass, probability, index} (index: the pick).
     """
     img = np.asarray(heatmap, dtype=np.float64).reshape(grid.rows, grid.cols).copy()
     candidate = img != 0
@@ -44,4 +46,14 @@ def reference_greedy_sample(heatmap: np.ndarray, grid: HeatmapGrid, k: int, radi
     total = sum(p["mass"] for p in picked)
     for p in picked:
         p["probability"] = p["mass"] / total
+    values = np.asarray(heatmap, dtype=np.float64).reshape(-1)
+    centres = grid.centers().astype(np.float64)
+    positive = values > 0
+    for p in picked:
+        for _ in range(mean_shift_steps):
+            d2 = ((centres[:, 0] - p["x"]) ** 2 + (centres[:, 1] - p["y"]) ** 2) / grid.resolution ** 2
+            w = np.where(positive & (d2 <= (radius / grid.resolution) ** 2 + 1e-9), values, 0.0)
+            if w.sum() <= 0:
+                break
+            p["x"], p["y"] = float(w @ centres[:, 0] / w.sum()), float(w @ centres[:, 1] / w.sum())
     return picked

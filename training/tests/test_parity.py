@@ -30,7 +30,7 @@ def cpp_run(model_path, featurizer: Featurizer, sample):
     cs = featurizer.scenario(sample.scenario)
     f = featurizer.core.featurize(cs.graph, cs.agents, cs.index_of[sample.target_id], sample.t_now)
     out = cm.forward(featurizer.core, cs.graph, f)
-    sampler = _core.GreedySampler(cm.config.sampler_radius)
+    sampler = _core.GreedySampler(cm.config.sampler_radius, cm.config.sampler_mean_shift_steps)
     ends = sampler.sample(out["heatmap_obj"], cm.config.num_modes)
     out["ends"] = ends
     out["trajectories"] = np.stack(cm.complete(f, ends)) if ends else np.zeros((0, cm.config.future_steps, 2))
@@ -127,10 +127,17 @@ def test_numpy_sampler_matches_cpp_sampler(default_cfg, parity_samples):
     ref = torch_reference(model, Featurizer(default_cfg), picked[0])
     heat = ref["heatmap"].astype(np.float32)
     geo = _core.HeatmapGeometry.from_config(to_core_config(default_cfg))
-    cpp = _core.GreedySampler(default_cfg["sampler_radius"]).sample(_core.Heatmap.from_dense(geo, heat), 6)
-    ours = reference_greedy_sample(heat, model.grid, 6, default_cfg["sampler_radius"])
+    radius = default_cfg["sampler_radius"]
+    cpp = _core.GreedySampler(radius).sample(_core.Heatmap.from_dense(geo, heat), 6)
+    ours = reference_greedy_sample(heat, model.grid, 6, radius)
     assert [(e.x, e.y) for e in cpp] == [(e["x"], e["y"]) for e in ours]
     np.testing.assert_allclose([e.probability for e in cpp], [e["probability"] for e in ours], rtol=1e-5)
+    moved = _core.GreedySampler(radius, 2).sample(_core.Heatmap.from_dense(geo, heat), 6)
+    ours_moved = reference_greedy_sample(heat, model.grid, 6, radius, mean_shift_steps=2)
+    np.testing.assert_allclose([(e.x, e.y) for e in moved], [(e["x"], e["y"]) for e in ours_moved], atol=1e-6)
+    # The steps move the points (else this checks nothing) and keep the picks' probabilities.
+    assert max(abs(a.x - b.x) + abs(a.y - b.y) for a, b in zip(moved, cpp)) > 0.05
+    np.testing.assert_allclose([e.probability for e in moved], [e.probability for e in cpp], rtol=1e-12)
 
 
 def test_golden_file_replays_in_the_core(tmp_path, default_cfg):

@@ -245,16 +245,19 @@ class GOHOME(nn.Module):
 
 
 # ---------------------------------------------------------------------------------------------
-def greedy_sample(heatmap: np.ndarray, grid: HeatmapGrid, k: int, radius: float) -> List[dict]:
+def greedy_sample(heatmap: np.ndarray, grid: HeatmapGrid, k: int, radius: float,
+                  mean_shift_steps: int) -> List[dict]:
     """The MissRate greedy sampler: the C++ core's GreedySampler (one implementation for training,
-    evaluation and the vehicle). heatmap: (rows*cols,) values. Returns at most k dicts
-    {index, x, y, mass, probability}, target frame."""
+    evaluation and the vehicle), with its mean-shift steps (a model's `sampler_mean_shift_steps`).
+    heatmap: (rows*cols,) values. Returns at most k dicts {index, x, y, mass, probability}, target
+    frame; index is the pixel holding (x, y)."""
     from .. import _core
     geo = _core.HeatmapGeometry()
     geo.rows, geo.cols, geo.resolution = grid.rows, grid.cols, grid.resolution
     geo.origin_x, geo.origin_y = grid.origin_x, grid.origin_y
     values = np.ascontiguousarray(np.asarray(heatmap, dtype=np.float32).reshape(-1))
-    ends = _core.GreedySampler(float(radius)).sample(_core.Heatmap.from_dense(geo, values), int(k))
+    sampler = _core.GreedySampler(float(radius), int(mean_shift_steps))
+    ends = sampler.sample(_core.Heatmap.from_dense(geo, values), int(k))
     return [dict(index=int(geo.index(e.x, e.y)), x=float(e.x), y=float(e.y), mass=float(e.mass),
                  probability=float(e.probability)) for e in ends]
 
