@@ -55,9 +55,10 @@ MEAN_MIN_FDE = 3.0   # measured 0.93 m
 FIRST_POINT = 1.0    # measured 0.25 m; m between the first predicted point and the truth at t_now + dt
 # Bounds of the bundled model (minADE/minFDE over its K = 6 modes), about 1.5 x the measured
 # values of the preliminary model (minADE 0.537 m, minFDE 1.184 m): they hold whatever the golden
-# file says. The stage-3 models/gohome_interaction.safetensors of 2026-12-14 (sha256 in the
-# golden file) measures minADE 0.624 m, minFDE 1.472 m over 308 predictions (lockstep: the same)
-# on this synthetic scene (the stage-2 model before it: 0.615 / 1.467 m), worse than the
+# file says. The stage-3 models/gohome_interaction.safetensors with 3 mean-shift steps of
+# 2026-12-15 (sha256 in the golden file) measures minADE 0.588 m, minFDE 1.374 m over 308
+# predictions (lockstep: the same) on this synthetic scene (0.624 / 1.472 m without the steps; the
+# stage-2 model before it: 0.615 / 1.467 m), worse than the
 # preliminary model although better on the real validation data (docs/results.md). A new model that is worse than this fails here: review it, then move the
 # bounds with the new measurement (scripts/record_golden.sh prints it).
 NETWORK_MEAN_MIN_ADE = 0.80

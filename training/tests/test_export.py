@@ -78,3 +78,24 @@ def test_cli_set_writes_inference_settings(tmp_path):
     assert all(np.array_equal(ta[k], tb[k]) for k in ta)
     with pytest.raises(SystemExit):
         export_main(["--random-seed", "3", "--set", "channels=8", "--out", str(tmp_path / "x.safetensors")])
+
+
+def test_checkpoint_from_before_the_mean_shift_key_exports_with_it(tmp_path, small_cfg):
+    # Checkpoints written before sampler_mean_shift_steps existed ran the sampler without it (0);
+    # --set chooses it at export, and the C++ reader gets every key.
+    torch.manual_seed(3)
+    model = GOHOME(small_cfg)
+    old_cfg = {k: v for k, v in small_cfg.items() if k != "sampler_mean_shift_steps"}
+    ckpt = tmp_path / "old.pt"
+    torch.save({"model_config": old_cfg, "model": model.state_dict()}, ckpt)
+    plain, tuned = tmp_path / "plain.safetensors", tmp_path / "tuned.safetensors"
+    assert export_main(["--checkpoint", str(ckpt), "--out", str(plain)]) == 0
+    assert export_main(["--checkpoint", str(ckpt), "--set", "sampler_mean_shift_steps=3",
+                        "--out", str(tuned)]) == 0
+    assert _core.WeightsFile.load(str(plain)).config.sampler_mean_shift_steps == 0
+    assert _core.WeightsFile.load(str(tuned)).config.sampler_mean_shift_steps == 3
+    # A checkpoint missing any other key is still refused, naming it.
+    del old_cfg["top_k"]
+    torch.save({"model_config": old_cfg, "model": model.state_dict()}, ckpt)
+    with pytest.raises(Exception, match="top_k"):
+        export_main(["--checkpoint", str(ckpt), "--out", str(plain)])
