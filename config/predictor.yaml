@@ -26,7 +26,7 @@ track_timeout: 1.0
 max_lane_distance: 10.0
 # A target slower than this (m/s) and farther than the model's raster_width / 2 from every lane
 # gets the physics fallback: a car parked off the lanes, which the lane-raster heatmap cannot
-# hold (m/s; 0 = off).
+# hold (m/s, >= 0; 0 = off). A negative or NaN value of either stops the start, naming it.
 parked_speed: 0.5
 
 # Repeated warnings of one cause (one object, one frame, ...) are logged at most every this many s.

@@ -41,6 +41,10 @@ struct PredictOptions {
   // (raster_width / 2 of the model) uses the fallback: a car parked off the lanes, whose position
   // the heatmap (on the lane rasters only) cannot hold. 0 turns the rule off.
   double parked_speed = 0.5;
+
+  // Throws InputError naming the first bad option (negative or NaN: a NaN would silently turn
+  // its rule off). Predictor::predict calls it; hosts call it once at start-up too.
+  void validate() const;
 };
 
 // Per target: fallback (physics_fallback) when the target's class is not in config().classes,

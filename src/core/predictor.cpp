@@ -222,6 +222,13 @@ Predictor& Predictor::operator=(Predictor&&) noexcept = default;
 const ModelConfig& Predictor::config() const { return impl_->models.front().config(); }
 const LaneGraph& Predictor::graph() const { return impl_->graph; }
 
+void PredictOptions::validate() const {
+  if (!(max_lane_distance >= 0))
+    throw InputError("PredictOptions: max_lane_distance must be >= 0, got " + std::to_string(max_lane_distance));
+  if (!(parked_speed >= 0))
+    throw InputError("PredictOptions: parked_speed must be >= 0, got " + std::to_string(parked_speed));
+}
+
 std::vector<std::string> Predictor::set_map(const std::vector<Lanelet>& lanelets) {
   impl_->graph = LaneGraph::build(lanelets, config());
   impl_->lanelets = lanelets;
@@ -232,11 +239,7 @@ std::vector<std::string> Predictor::set_map(const std::vector<Lanelet>& lanelets
 std::vector<Prediction> Predictor::predict(const std::vector<Agent>& agents, double t_now,
                                            const std::vector<int64_t>& target_ids,
                                            const PredictOptions& options) {
-  if (!(options.max_lane_distance >= 0))
-    throw InputError("predict: options.max_lane_distance must be >= 0, got " +
-                     std::to_string(options.max_lane_distance));
-  if (!(options.parked_speed >= 0))  // NaN would silently turn the parked rule off
-    throw InputError("predict: options.parked_speed must be >= 0, got " + std::to_string(options.parked_speed));
+  options.validate();
   Impl& im = *impl_;
   std::vector<Prediction> out;
   out.reserve(target_ids.size());

@@ -641,7 +641,8 @@ PYBIND11_MODULE(_core, m) {
       .def(py::init<>())
       .def_readwrite("return_heatmap", &PredictOptions::return_heatmap)
       .def_readwrite("max_lane_distance", &PredictOptions::max_lane_distance)
-      .def_readwrite("parked_speed", &PredictOptions::parked_speed);
+      .def_readwrite("parked_speed", &PredictOptions::parked_speed)
+      .def("validate", &PredictOptions::validate);
   py::class_<Trajectory>(m, "Trajectory")
       .def_property_readonly("points", [](const Trajectory& t) { return matrix_to_np(t.points); })
       .def_readonly("probability", &Trajectory::probability);

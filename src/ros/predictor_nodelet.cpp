@@ -51,6 +51,7 @@ void PredictorNodelet::onInit() {
     warn_throttle_ = require<double>(pnh, "warn_throttle");
     options_.max_lane_distance = require<double>(pnh, "max_lane_distance");
     options_.parked_speed = require<double>(pnh, "parked_speed");
+    options_.validate();  // once here, rather than rejecting every prediction later
     publish_markers_ = require<bool>(pnh, "publish_markers");
     publish_heatmap_ = require<bool>(pnh, "publish_heatmap");
     heatmap_object_id_ = require<int>(pnh, "heatmap_object_id");

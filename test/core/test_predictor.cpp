@@ -252,16 +252,29 @@ TEST_F(PredictorTest, RejectsNegativeOrNanOptions) {
   for (double bad : {-1.0, std::numeric_limits<double>::quiet_NaN()}) {
     PredictOptions lane;
     lane.max_lane_distance = bad;
-    EXPECT_THROW(predictor.predict(scene_->agents, kNow, {id}, lane), InputError);
     PredictOptions parked;
     parked.parked_speed = bad;
-    try {
-      predictor.predict(scene_->agents, kNow, {id}, parked);
-      ADD_FAILURE() << "parked_speed " << bad << " accepted";
-    } catch (const InputError& e) {
-      EXPECT_NE(std::string(e.what()).find("parked_speed"), std::string::npos) << e.what();
+    const std::pair<PredictOptions, const char*> cases[] = {{lane, "max_lane_distance"},
+                                                            {parked, "parked_speed"}};
+    for (const auto& [options, name] : cases) {
+      SCOPED_TRACE(std::string(name) + " = " + std::to_string(bad));
+      for (int call = 0; call < 2; ++call) {  // validate() alone (the nodelet's start-up), predict()
+        try {
+          if (call == 0)
+            options.validate();
+          else
+            predictor.predict(scene_->agents, kNow, {id}, options);
+          ADD_FAILURE() << "accepted";
+        } catch (const InputError& e) {
+          EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+        }
+      }
     }
   }
+  EXPECT_NO_THROW(PredictOptions().validate());
+  PredictOptions zero;  // 0 is allowed for both: the rules' "off" and "at the lane"
+  zero.max_lane_distance = zero.parked_speed = 0;
+  EXPECT_NO_THROW(zero.validate());
 }
 
 TEST_F(PredictorTest, EmptyMapFallsBack) {
