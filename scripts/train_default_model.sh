@@ -54,7 +54,9 @@ wait_all
 # Per model: the lowest INTERACTION minFDE6 among the settings with MR6 <= 5 % (the project's
 # targets; all settings if none reaches it). The default is the model whose choice is better by the
 # same rule; the other keeps the default's radius and steps, as an ensemble shares one sampler.
-read -r DEFAULT TOP_K RADIUS STEPS OTHER OTHER_TOP_K < <(python "$root/scripts/choose_settings.py" "$out/tuning_s0.json" "$out/tuning_s1.json")
+# (A plain assignment, not `read < <(...)`, so that set -e stops the script when the choice fails.)
+choice="$(python "$root/scripts/choose_settings.py" "$out/tuning_s0.json" "$out/tuning_s1.json")"
+read -r DEFAULT TOP_K RADIUS STEPS OTHER OTHER_TOP_K <<< "$choice"
 echo "default: seed $DEFAULT (top_k=$TOP_K sampler_radius=$RADIUS sampler_mean_shift_steps=$STEPS); seed $OTHER: top_k=$OTHER_TOP_K"
 default_model="$root/models/gohome_interaction.safetensors"
 other_model="$root/models/gohome_interaction_seed$OTHER.safetensors"
