@@ -360,7 +360,8 @@ def main() -> int:
         tr, va = sources
         text += [f"## Where the error comes from (INTERACTION, `{args.models[0].name}`, torch)", "",
                  f"Windows every {args.stride} steps of both parts of the EP0 recording, the model's "
-                 f"own settings (top_k {int(cfg.top_k)}, radius {float(cfg.sampler_radius):g} m). "
+                 f"own settings (top_k {int(cfg.top_k)}, radius {float(cfg.sampler_radius):g} m, "
+                 f"{int(cfg.sampler_mean_shift_steps)} mean-shift steps). "
                  "Misses: end-point error above "
                  f"{MISS_THRESHOLD:g} m. The training target is the Gaussian of the focal loss "
                  "(docs/architecture.md, Training). The 95 % intervals resample whole vehicles "
