@@ -38,6 +38,7 @@ GreedySampler::GreedySampler(double radius, int mean_shift_steps)
 }
 
 bool GreedySampler::mean_shift(const Heatmap& heatmap, EndPoint& e) const {
+  // Reads the dense values: by the Heatmap contract they are zero off the support.
   const HeatmapGeometry& g = heatmap.geometry;
   // In pixel units, relative to pixel (0, 0)'s centre.
   const double px = (e.x - g.origin_x) / g.resolution - 0.5, py = (e.y - g.origin_y) / g.resolution - 0.5;
