@@ -176,18 +176,17 @@ def error_sources(weights: Path, parts: Dict[str, list], spec: WindowSpec, class
     from gohome_training.data import collate
     from gohome_training.export import load_weights
     from gohome_training.losses.losses import DEFAULT_HEATMAP_SIGMA, gaussian_window
-    from gohome_training.modules.gohome import greedy_sample, nearest_end_distance
+    from gohome_training.modules.gohome import model_end_points, nearest_end_distance
 
     model = load_weights(str(weights)).eval()
     cfg, grid = model.cfg, model.grid
-    k, radius, steps = int(cfg["num_modes"]), float(cfg["sampler_radius"]), int(cfg["sampler_mean_shift_steps"])
     featurizer = Featurizer(cfg)
     centers = grid.centers()
     centers_t = torch.as_tensor(centers, dtype=torch.float32)
     half_pixel = grid.resolution / np.sqrt(2.0)
 
     def min_fde(heat, gt):
-        return nearest_end_distance(greedy_sample(heat, grid, k, radius, steps), gt)
+        return nearest_end_distance(model_end_points(model, heat), gt)
 
     out = []
     for name, scenarios in parts.items():

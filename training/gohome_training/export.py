@@ -30,7 +30,7 @@ from . import _core
 from .core import Featurizer, model_config
 from .data import collate, enumerate_samples, load_source
 from .datasets.scene import Sample, Scenario
-from .modules.gohome import GOHOME, greedy_sample
+from .modules.gohome import GOHOME, model_end_points
 
 FORMAT_VERSION = str(_core.FORMAT_VERSION)
 GOLDEN_FORMAT = "gohome-golden-1"
@@ -148,8 +148,7 @@ def torch_reference(model: GOHOME, featurizer: Featurizer, sample: Sample) -> di
     batch = collate([feats])
     out = model(batch)
     heat = out["heatmap"][0].numpy()
-    ends = greedy_sample(heat, model.grid, int(model.cfg["num_modes"]), float(model.cfg["sampler_radius"]),
-                         int(model.cfg["sampler_mean_shift_steps"]))
+    ends = model_end_points(model, heat)
     end_xy = torch.tensor([[[e["x"], e["y"]] for e in ends]], dtype=torch.float32).reshape(1, -1, 2)
     traj = model.complete(batch["target_hist"], end_xy)[0].numpy() if ends else np.zeros((0, model.future_steps, 2))
     top = out["top_lanes"][0]

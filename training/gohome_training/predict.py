@@ -119,11 +119,11 @@ class TorchBackend:
             from .core import Featurizer
             from .data import collate
             from .export import load_weights
-            from .modules.gohome import greedy_sample
+            from .modules.gohome import model_end_points
         except ImportError as e:
             raise UsageError(f"--backend torch needs torch, gohome_training._core and "
                              f"gohome_training.modules.gohome ({e})") from None
-        self._torch, self._collate, self._sample = torch, collate, greedy_sample
+        self._torch, self._collate, self._sample = torch, collate, model_end_points
         try:
             self.models = [load_weights(str(w)).eval() for w in weights]
         except Exception as e:
@@ -133,8 +133,6 @@ class TorchBackend:
         cfg = self.models[0].cfg
         self.featurizer = Featurizer(cfg)
         self.future_steps, self.dt = int(cfg["future_steps"]), float(cfg["dt"])
-        self.k, self.radius = int(cfg["num_modes"]), float(cfg["sampler_radius"])
-        self.mean_shift_steps = int(cfg["sampler_mean_shift_steps"])
         self.fallbacks = 0
 
     def predict(self, scenario: Scenario, samples: Sequence[Sample]) -> List[Prediction]:
@@ -152,7 +150,8 @@ class TorchBackend:
             batch = self._collate([f])
             with torch.no_grad():
                 heat = sum(w * m(batch)["heatmap"][0].numpy() for w, m in zip(self.weights, self.models))
-                ends = self._sample(heat, self.models[0].grid, self.k, self.radius, self.mean_shift_steps)
+                # The ensemble shares the first model's sampler, as in the C++ Predictor.
+                ends = self._sample(self.models[0], heat)
                 xy = torch.tensor([[[e["x"], e["y"]] for e in ends]], dtype=torch.float32).reshape(1, -1, 2)
                 local = self.models[0].complete(batch["target_hist"], xy)[0].numpy().astype(float)
             x, y, yaw = (float(v) for v in f["frame"])

@@ -29,7 +29,7 @@ from torch import nn
 from .core import model_config
 from .data import SampleDataset, collate, enumerate_samples, load_source
 from .losses import GohomeLoss
-from .modules.gohome import GOHOME, greedy_sample, nearest_end_distance
+from .modules.gohome import GOHOME, model_end_points, nearest_end_distance
 
 DEFAULT_CONFIG = Path(__file__).resolve().parents[1] / "configs" / "default.yaml"
 
@@ -153,9 +153,10 @@ def _dist_info():
 
 @torch.no_grad()
 def evaluate(model: GOHOME, loader, loss_fn: GohomeLoss, max_samples: int, miss_threshold: float,
-             num_modes: int, radius: float, mean_shift_steps: int,
              device: torch.device = torch.device("cpu")) -> Dict[str, float]:
-    """Validation losses (true top-k, no forcing) and sampler metrics on up to max_samples."""
+    """Validation losses (true top-k, no forcing) and sampler metrics on up to max_samples, at the
+    model's own sampler settings."""
+    num_modes = int(model.cfg["num_modes"])
     model.eval()
     sums: Dict[str, float] = {}
     n_batches = 0
@@ -177,7 +178,7 @@ def evaluate(model: GOHOME, loader, loss_fn: GohomeLoss, max_samples: int, miss_
                 recall.append(float(pos[top[top >= 0]].any()))
             if len(fde) >= max_samples:
                 continue
-            ends = greedy_sample(heat[i], model.grid, num_modes, radius, mean_shift_steps)
+            ends = model_end_points(model, heat[i])
             gt = cpu_batch["gt_future"][i, -1].numpy().astype(np.float64)
             d = nearest_end_distance(ends, gt)
             fde.append(d)
@@ -331,8 +332,7 @@ def run(cfg: Mapping, datasets=None) -> dict:
             if val_loader is not None:
                 ecfg = cfg.get("eval", {})
                 val = evaluate(model, val_loader, loss_fn, int(ecfg.get("max_samples", 200)),
-                               float(ecfg.get("miss_threshold", 2.0)), int(mcfg["num_modes"]),
-                               float(mcfg["sampler_radius"]), int(mcfg["sampler_mean_shift_steps"]), device)
+                               float(ecfg.get("miss_threshold", 2.0)), device)
                 metrics.update({f"val/{k}": v for k, v in val.items()})
             for k, v in metrics.items():
                 writer.add_scalar(k, v, epoch + 1)

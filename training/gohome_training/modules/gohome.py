@@ -262,6 +262,14 @@ def greedy_sample(heatmap: np.ndarray, grid: HeatmapGrid, k: int, radius: float,
                  probability=float(e.probability)) for e in ends]
 
 
+def model_end_points(model: "GOHOME", heatmap: np.ndarray) -> List[dict]:
+    """greedy_sample at the model's own settings: num_modes, sampler_radius and
+    sampler_mean_shift_steps of model.cfg (the ones the C++ Predictor reads from the file)."""
+    cfg = model.cfg
+    return greedy_sample(heatmap, model.grid, int(cfg["num_modes"]), float(cfg["sampler_radius"]),
+                         int(cfg["sampler_mean_shift_steps"]))
+
+
 def nearest_end_distance(ends: Sequence[Mapping], gt) -> float:
     """Distance (m) from the point gt (x, y) to the nearest end point of greedy_sample's output:
     the minFDE of the end points; inf when there is none."""
