@@ -9,6 +9,8 @@
 #   (scripts/tune_sampler.py, scripts/choose_settings.py). The model with the better choice becomes
 #   the default (models/gohome_interaction.safetensors), the other the second ensemble member.
 #   scripts/train_default_model.sh [OUT_DIR]
+# Interrupted (a session's end, a reboot)? The same command with the same OUT_DIR resumes it: each
+# stage continues from its last epoch, with the weights an uninterrupted run would reach.
 # GOHOME_TRAIN_DEVICE=cuda (train.device, docs/training.md "On a GPU") trains every stage on the GPU;
 # the default is cpu, the path the model card's times were measured on.
 # GOHOME_RECIPE_SMOKE=1 runs every stage, choice and output of the recipe at toy scale (2 steps a
@@ -28,8 +30,10 @@ wait_all() {
   for pid in $(jobs -p); do wait "$pid" || rc=$?; done
   return "$rc"
 }
+# resume=auto: run the same command again after an interruption and every stage goes on from its
+# last epoch checkpoint (to the weights an uninterrupted run gets); finished stages are skipped.
 common=(data=splits:train val_data=splits:val eval.max_samples=300 train.progress=false
-        "train.device=${GOHOME_TRAIN_DEVICE:-cpu}")
+        "train.device=${GOHOME_TRAIN_DEVICE:-cpu}" resume=auto)
 smoke=()       # appended to every training command: later keys win
 tune_args=()
 results_args=()

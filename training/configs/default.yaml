@@ -43,6 +43,7 @@ eval:
   miss_threshold: 2.0   # metres
 
 out_dir: runs/default
-resume: null            # checkpoint path, or "auto" for out_dir/checkpoint_last.pt
+resume: null            # checkpoint path, or "auto" for out_dir/checkpoint_last.pt when it exists;
+                        # restores model, optimizer, schedule and random state (docs/training.md)
 init_from: null         # start from these weights (.pt checkpoint or .safetensors) with a fresh
                         # optimizer and schedule (fine-tuning); the model config must match

@@ -4,8 +4,13 @@
     torchrun --nproc_per_node 2 -m gohome_training.train train.batch_size=16   # DDP, gloo, CPU
     gohome-train train.device=cuda ...                                           # one GPU
 
-Adam, lr halved at the configured epochs; tqdm; a checkpoint per epoch (resume=auto picks up
-out_dir/checkpoint_last.pt); TensorBoard scalars per epoch in out_dir/tb and a metrics.jsonl.
+Adam, lr halved at the configured epochs; tqdm; a checkpoint per epoch; TensorBoard scalars per
+epoch in out_dir/tb and a metrics.jsonl.
+
+resume=auto picks up out_dir/checkpoint_last.pt when it exists: model, optimizer, schedule and
+random state, so the resumed run ends with the weights of an uninterrupted one (one process). It
+refuses a checkpoint written with another config (only epochs, max_steps, device, threads,
+workers, progress and paths may change), and a run that is already complete returns at once.
 """
 from __future__ import annotations
 
@@ -223,6 +228,75 @@ def build_datasets(cfg: Mapping, mcfg: Mapping, progress: bool):
     return train, val
 
 
+# Keys that may differ between a run and its resumption: they change where, how fast or how
+# long it runs, not what one epoch computes.
+_RESUME_FREE_KEYS = {"resume", "out_dir", "train.epochs", "train.max_steps", "train.progress",
+                     "train.device", "train.num_workers", "train.threads", "train.log_every",
+                     "samples.cache_dir"}
+
+
+def _flat(cfg: Mapping, prefix: str = "") -> Dict[str, object]:
+    out: Dict[str, object] = {}
+    for k, v in cfg.items():
+        if isinstance(v, Mapping) and k != "model":
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def _load_resume(cfg: Mapping, out_dir: Path) -> Optional[dict]:
+    """The checkpoint to resume from (resume: a path, or "auto" for out_dir/checkpoint_last.pt
+    when it exists), after checking that it belongs to this run's config."""
+    resume = cfg.get("resume")
+    if resume == "auto":
+        resume = str(out_dir / "checkpoint_last.pt") if (out_dir / "checkpoint_last.pt").exists() else None
+    if not resume:
+        return None
+    try:
+        ckpt = torch.load(resume, map_location="cpu", weights_only=False)
+    except Exception as e:  # a truncated or foreign file
+        raise RuntimeError(f"resume={resume}: cannot read the checkpoint ({e}); delete it or "
+                           "choose another out_dir") from None
+    old, new = _flat(ckpt.get("config") or {}), _flat(cfg)
+    diff = sorted(k for k in set(old) | set(new)
+                  if k not in _RESUME_FREE_KEYS and old.get(k) != new.get(k))
+    if diff:
+        shown = ", ".join(f"{k}: {old.get(k)!r} -> {new.get(k)!r}" for k in diff[:6])
+        raise ValueError(f"resume={resume}: the checkpoint was written by a run with another config "
+                         f"({shown}); use another out_dir, or delete the old run")
+    return ckpt
+
+
+def _run_complete(ckpt: Mapping, tcfg: Mapping) -> bool:
+    if int(ckpt["epoch"]) + 1 >= int(tcfg["epochs"]):
+        return True
+    max_steps = tcfg.get("max_steps")
+    return max_steps is not None and int(ckpt["global_step"]) >= int(max_steps)
+
+
+def _read_history(out_dir: Path, last_epoch: int) -> List[dict]:
+    """The metrics.jsonl records of epochs 1..last_epoch."""
+    path = out_dir / "metrics.jsonl"
+    if not path.exists():
+        return []
+    records = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    return [r for r in records if int(r["epoch"]) <= last_epoch]
+
+
+def _write_history(out_dir: Path, history: Sequence[Mapping]) -> None:
+    tmp = out_dir / "metrics.jsonl.tmp"
+    tmp.write_text("".join(json.dumps(r) + "\n" for r in history))
+    os.replace(tmp, out_dir / "metrics.jsonl")
+
+
+def _save_atomic(obj, path: Path) -> None:
+    """torch.save through a temporary file: a run killed while saving leaves the previous file."""
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(obj, tmp)
+    os.replace(tmp, path)
+
+
 def run(cfg: Mapping, datasets=None) -> dict:
     """Trains per cfg. datasets: optional (train, val) SampleDatasets (tests). Returns a summary."""
     rank, world = _dist_info()
@@ -237,6 +311,14 @@ def run(cfg: Mapping, datasets=None) -> dict:
         out_dir.mkdir(parents=True, exist_ok=True)
     progress = bool(tcfg.get("progress", True)) and rank == 0
 
+    resume_ckpt = _load_resume(cfg, out_dir)
+    if resume_ckpt is not None and _run_complete(resume_ckpt, tcfg):
+        # Nothing left to train: a resumable recipe re-enters finished stages at no cost.
+        print(f"gohome-train: {out_dir} already holds the whole run (epoch {int(resume_ckpt['epoch']) + 1}, "
+              f"step {int(resume_ckpt['global_step'])}); nothing to do", file=sys.stderr)
+        return dict(rank=rank, world=world, device=str(device), global_step=int(resume_ckpt["global_step"]),
+                    step_losses=[], step_components=[], history=_read_history(out_dir, int(resume_ckpt["epoch"]) + 1),
+                    checkpoint=str(out_dir / "checkpoint_last.pt"), train_samples=None)
     train_ds, val_ds = datasets if datasets is not None else build_datasets(cfg, mcfg, progress)
     if len(train_ds) == 0:
         raise RuntimeError(f"no training samples (dropped: {train_ds.dropped})")
@@ -244,19 +326,35 @@ def run(cfg: Mapping, datasets=None) -> dict:
     if world > 1:
         sampler = torch.utils.data.distributed.DistributedSampler(
             train_ds, num_replicas=world, rank=rank, shuffle=True, seed=int(cfg["seed"]))
+    # The window order of every epoch comes from this generator (single process). Its state is
+    # saved with each checkpoint, so a resumed run draws the windows the uninterrupted run would.
     generator = torch.Generator().manual_seed(int(cfg["seed"]))
+    loader_generator = generator  # also seeds the loader's workers (nothing random runs in them)
     per_epoch = tcfg.get("samples_per_epoch")
-    if per_epoch:
-        if world > 1:
-            raise ValueError("train.samples_per_epoch is not supported with several processes")
-        # A fresh random subset of the windows every epoch (without repeats inside one epoch).
-        sampler = torch.utils.data.RandomSampler(train_ds, replacement=False,
-                                                 num_samples=min(int(per_epoch), len(train_ds)),
-                                                 generator=generator)
+    if per_epoch and world > 1:
+        raise ValueError("train.samples_per_epoch is not supported with several processes")
+    if sampler is None:
+        # Per epoch: a fresh random subset of the windows (without repeats), or all of them
+        # shuffled (what DataLoader(shuffle=True, generator=generator) builds itself).
+        sampler = torch.utils.data.RandomSampler(
+            train_ds, replacement=False, generator=generator,
+            num_samples=min(int(per_epoch), len(train_ds)) if per_epoch else None)
     workers = int(tcfg["num_workers"])
+    if resume_ckpt is not None and world == 1:
+        rng = resume_ckpt.get("rng")
+        if rng is None:
+            print("gohome-train: the resumed checkpoint holds no random state (written before it was "
+                  "saved): the remaining epochs draw their windows afresh from the seed", file=sys.stderr)
+        else:
+            generator.set_state(rng["sampler"])
+            if workers > 0:
+                # Persistent workers: the uninterrupted run drew its loader seed from the generator
+                # once, before epoch 1. A separate generator keeps the resumed loader's first draw
+                # from shifting the sampler's stream. (Without workers, every epoch draws one.)
+                loader_generator = torch.Generator().manual_seed(int(cfg["seed"]) + int(resume_ckpt["epoch"]) + 1)
     loader = torch.utils.data.DataLoader(
-        train_ds, batch_size=int(tcfg["batch_size"]), shuffle=sampler is None, sampler=sampler,
-        num_workers=workers, collate_fn=collate, generator=generator, worker_init_fn=_worker_init,
+        train_ds, batch_size=int(tcfg["batch_size"]), shuffle=False, sampler=sampler,
+        num_workers=workers, collate_fn=collate, generator=loader_generator, worker_init_fn=_worker_init,
         persistent_workers=workers > 0, drop_last=False, pin_memory=device.type == "cuda")
     val_loader = None
     if val_ds is not None and len(val_ds) and rank == 0:
@@ -277,15 +375,23 @@ def run(cfg: Mapping, datasets=None) -> dict:
     start_epoch, global_step = 0, 0
     if cfg.get("init_from"):
         _init_weights(model, str(cfg["init_from"]), mcfg)
-    resume = cfg.get("resume")
-    if resume == "auto":
-        resume = str(out_dir / "checkpoint_last.pt") if (out_dir / "checkpoint_last.pt").exists() else None
-    if resume:
-        ckpt = torch.load(resume, map_location="cpu", weights_only=False)
+    history = []
+    if resume_ckpt is not None:
+        ckpt = resume_ckpt
         model.load_state_dict(ckpt["model"])
         optimizer.load_state_dict(ckpt["optimizer"])
         scheduler.load_state_dict(ckpt["scheduler"])
         start_epoch, global_step = int(ckpt["epoch"]) + 1, int(ckpt["global_step"])
+        if "rng" in ckpt:
+            torch.set_rng_state(ckpt["rng"]["torch"])
+            np.random.set_state(ckpt["rng"]["numpy"])
+            random.setstate(ckpt["rng"]["python"])
+        if rank == 0:
+            history = _read_history(out_dir, start_epoch)
+    if rank == 0:
+        # A fresh run starts metrics.jsonl anew; a resumed one drops the records of an epoch
+        # whose checkpoint was never written.
+        _write_history(out_dir, history)
 
     writer = None
     if rank == 0:
@@ -296,7 +402,6 @@ def run(cfg: Mapping, datasets=None) -> dict:
     max_steps = tcfg.get("max_steps")
     step_losses: List[float] = []
     step_components: List[Dict[str, float]] = []
-    history = []
     epochs = int(tcfg["epochs"])
     for epoch in range(start_epoch, epochs):
         if hasattr(sampler, "set_epoch"):  # DistributedSampler
@@ -341,11 +446,13 @@ def run(cfg: Mapping, datasets=None) -> dict:
             history.append(record)
             with open(out_dir / "metrics.jsonl", "a") as f:
                 f.write(json.dumps(record) + "\n")
+            rng = dict(sampler=generator.get_state(), torch=torch.get_rng_state(),
+                       numpy=np.random.get_state(), python=random.getstate())
             ckpt = dict(model=model.state_dict(), optimizer=optimizer.state_dict(),
                         scheduler=scheduler.state_dict(), epoch=epoch, global_step=global_step,
-                        model_config=mcfg, config=dict(cfg))
-            torch.save(ckpt, out_dir / f"checkpoint_epoch{epoch + 1:03d}.pt")
-            torch.save(ckpt, out_dir / "checkpoint_last.pt")
+                        model_config=mcfg, config=dict(cfg), rng=rng)
+            _save_atomic(ckpt, out_dir / f"checkpoint_epoch{epoch + 1:03d}.pt")
+            _save_atomic(ckpt, out_dir / "checkpoint_last.pt")
         if world > 1:
             dist.barrier()
         if max_steps is not None and global_step >= int(max_steps):

@@ -1,6 +1,7 @@
 """scripts/train_default_model.sh at toy scale (GOHOME_RECIPE_SMOKE=1): every stage, the tuning,
 the choice, the export and the docs run end to end, into a temporary directory, and the bundled
-files in the repository stay untouched. About 2 minutes on 2 cores."""
+files in the repository stay untouched; run again after an interruption, it finishes with the
+same files. About 3 minutes on 2 cores."""
 import hashlib
 import json
 import os
@@ -68,3 +69,29 @@ def test_recipe_runs_end_to_end_at_toy_scale(tmp_path):
     for run_name in ("stage1", "finetune_s0", "finetune_s1", "stage3_s0", "stage3_s1"):
         lines = (models / "runs" / run_name / "metrics.jsonl").read_text().splitlines()
         assert lines and json.loads(lines[-1])["global_step"] == 2  # train.max_steps of the smoke
+
+    # Interrupted before stage 3 of seed 0 finished: the same command again trains only that stage
+    # (the others resume as complete) and installs byte-identical models.
+    installed = {p.name: sha(p) for p in models.glob("*.safetensors")}
+    first_state = torch.load(out / "stage3_s0" / "checkpoint_last.pt", map_location="cpu",
+                             weights_only=False)["model"]
+    first_tuning = [json.loads((out / f"tuning_s{s}.json").read_text()) for s in (0, 1)]
+    for f in (out / "stage3_s0").glob("checkpoint_*.pt"):
+        f.unlink()
+    rerun = subprocess.run(["bash", str(SCRIPT), str(out)], env=env, capture_output=True, text=True,
+                           timeout=1200)
+    assert rerun.returncode == 0, rerun.stdout[-3000:] + rerun.stderr[-3000:]
+    # Stage 1 logs to the script's stderr, the parallel stages to their own files.
+    logs = {"stage1": rerun.stderr}
+    logs.update({name: (out / f"{name}.log").read_text()
+                 for name in ("finetune_s0", "finetune_s1", "stage3_s0", "stage3_s1")})
+    skipped = {name for name, text in logs.items() if "nothing to do" in text}
+    assert skipped == {"stage1", "finetune_s0", "finetune_s1", "stage3_s1"}, logs["stage3_s0"][-2000:]
+    state = torch.load(out / "stage3_s0" / "checkpoint_last.pt", map_location="cpu",
+                       weights_only=False)["model"]
+    for name, value in first_state.items():
+        np.testing.assert_array_equal(state[name].numpy(), value.numpy(), err_msg=name)
+    assert [json.loads((out / f"tuning_s{s}.json").read_text()) for s in (0, 1)] == first_tuning
+    assert {p.name: sha(p) for p in models.glob("*.safetensors")} == installed
+    lines = (models / "runs" / "stage3_s0" / "metrics.jsonl").read_text().splitlines()
+    assert len(lines) == 1  # trained anew, not appended to the first run's record

@@ -46,10 +46,10 @@ def test_checkpoint_resume_and_tensorboard(tmp_path, small_dataset):
     assert (tmp_path / "checkpoint_last.pt").exists()
     cfg2 = small_train_cfg(tmp_path, "train.epochs=2", "train.lr_milestones=[1]", "resume=auto")
     summary = run(cfg2, datasets=(small_dataset, small_dataset))
-    assert [h["epoch"] for h in summary["history"]] == [2]
+    assert [h["epoch"] for h in summary["history"]] == [1, 2]  # epoch 1 read back from metrics.jsonl
     assert summary["global_step"] == 2 * steps_per_epoch
     # lr halved after epoch 1 (milestone 1), restored through the scheduler state
-    assert summary["history"][0]["train/lr"] == pytest.approx(0.5e-3)
+    assert summary["history"][1]["train/lr"] == pytest.approx(0.5e-3)
     lines = [json.loads(l) for l in (tmp_path / "metrics.jsonl").read_text().splitlines()]
     assert [l["epoch"] for l in lines] == [1, 2]
     assert {"train/loss", "val/loss", "val/MR6", "val/minFDE6", "val/lane_recall"} <= set(lines[1])
@@ -127,3 +127,46 @@ def test_cuda_step_matches_cpu(tmp_path, small_dataset):
               datasets=(small_dataset, None))
     assert gpu["device"].startswith("cuda")
     assert gpu["step_losses"][0] == pytest.approx(cpu["step_losses"][0], rel=1e-4)
+
+
+def _weights(path):
+    import torch
+    return torch.load(path, weights_only=False)["model"]
+
+
+@pytest.mark.parametrize("workers", [0, 1])
+def test_resume_continues_exactly(tmp_path, small_dataset, workers):
+    """Stopped after epoch 2 and resumed, a run ends with the weights of the uninterrupted run:
+    the resumed epochs draw the same random windows (the sampler's state is in the checkpoint)."""
+    import torch
+    args = ("train.epochs=3", "train.samples_per_epoch=16", "train.lr_milestones=[1]",
+            f"train.num_workers={workers}")
+    whole = run(small_train_cfg(tmp_path / "whole", *args), datasets=(small_dataset, None))
+    part = small_train_cfg(tmp_path / "part", *args)
+    part["train"]["epochs"] = 2
+    run(part, datasets=(small_dataset, None))
+    resumed = run(small_train_cfg(tmp_path / "part", *args, "resume=auto"), datasets=(small_dataset, None))
+    assert resumed["global_step"] == whole["global_step"] == 6
+    # The windows of epoch 3: without the restored state they repeat epoch 1's draw, and the
+    # losses of the resumed epoch differ from the uninterrupted run's.
+    assert resumed["step_losses"] == whole["step_losses"][4:]
+    a, b = _weights(tmp_path / "whole" / "checkpoint_last.pt"), _weights(tmp_path / "part" / "checkpoint_last.pt")
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+    lines = (tmp_path / "part" / "metrics.jsonl").read_text().splitlines()
+    assert [json.loads(l)["epoch"] for l in lines] == [1, 2, 3]
+
+
+def test_resume_refuses_another_config_and_skips_a_finished_run(tmp_path, small_dataset):
+    cfg = small_train_cfg(tmp_path, "train.epochs=1", "train.max_steps=1")
+    run(cfg, datasets=(small_dataset, None))
+    # Another learning rate in the same out_dir: refused, naming the key.
+    other = small_train_cfg(tmp_path, "train.epochs=2", "train.lr=5.0e-4", "resume=auto")
+    with pytest.raises(ValueError, match=r"train\.lr: 0\.001 -> 0\.0005"):
+        run(other, datasets=(small_dataset, None))
+    # The same run again: nothing to train, and no dataset needed to find that out.
+    again = run(small_train_cfg(tmp_path, "train.epochs=1", "train.max_steps=1", "resume=auto"), datasets=None)
+    assert again["global_step"] == 1 and [h["epoch"] for h in again["history"]] == [1]
+    # A checkpoint cut short (a run killed while writing it, before saves were atomic) is named.
+    (tmp_path / "checkpoint_last.pt").write_bytes(b"PK\x03\x04 truncated")
+    with pytest.raises(RuntimeError, match="cannot read the checkpoint"):
+        run(small_train_cfg(tmp_path, "train.epochs=2", "resume=auto"), datasets=(small_dataset, None))
