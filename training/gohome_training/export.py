@@ -53,12 +53,20 @@ def with_settings(model: GOHOME, settings: Mapping) -> GOHOME:
 
 
 def export_weights(model: GOHOME, path: str) -> None:
-    from safetensors.torch import save_file
-
-    tensors = {k: v.detach().to(torch.float32).contiguous().cpu() for k, v in model.state_dict().items()}
-    metadata = {"format_version": FORMAT_VERSION, "gohome_config": json.dumps(model.cfg)}
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    save_file(tensors, str(path), metadata=metadata)
+    """Writes the weights file with the C++ core's writer (WeightsFile::save: tensors in name order,
+    sorted JSON header), so the same weights and config always give the same bytes, and reads it
+    back with the C++ loader (every check the Predictor makes) before it replaces `path`."""
+    tensors = {k: v.detach().to(torch.float32).cpu().numpy() for k, v in model.state_dict().items()}
+    cfg = _core.ModelConfig.from_json(json.dumps(model.cfg))
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(out.name + ".tmp")
+    try:
+        _core.WeightsFile.save(str(tmp), cfg, tensors)
+        _core.WeightsFile.load(str(tmp))
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def load_weights(path: str) -> GOHOME:

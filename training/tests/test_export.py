@@ -31,6 +31,21 @@ def test_export_round_trip(tmp_path, small_cfg):
     again = load_weights(str(path))
     for name, value in again.state_dict().items():
         assert torch.equal(value, state[name]), name
+    # The same weights give the same bytes (safetensors' own writer orders its header by hash, so
+    # two of its files of one model differ), and nothing is left beside the file.
+    second = tmp_path / "again.safetensors"
+    export_weights(again, str(second))
+    assert second.read_bytes() == path.read_bytes()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["again.safetensors", "m.safetensors"]
+
+
+def test_export_refuses_weights_the_core_cannot_load(tmp_path, small_cfg):
+    model = GOHOME(small_cfg)
+    model.cfg = dict(small_cfg, channels=small_cfg["channels"] * 2)  # config and tensors disagree
+    path = tmp_path / "m.safetensors"
+    with pytest.raises(_core.WeightsError):
+        export_weights(model, str(path))
+    assert not list(tmp_path.iterdir())
 
 
 def test_export_rejects_bad_metadata(tmp_path, small_cfg):
