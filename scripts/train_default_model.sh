@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Trains the bundled models from scratch on CPU and regenerates docs/tuning.md and docs/results.md
-# (2 cores: about 3 h 20 min here, see models/MODEL_CARD.md):
+# (2 cores: about 3 h 20 min on a busy machine, about 2 h 30 min on a quiet one; models/MODEL_CARD.md):
 #   stage 1: 6 epochs on windows every 1 s (stride 10), learning rate 1e-3 halved 4 times;
 #   stage 2: two fine-tunes of stage 1 (seeds 0 and 1, in parallel, one core each) on every 0.1 s
 #            window plus its mirrored copy, 16000 random windows per epoch, 6 epochs;
