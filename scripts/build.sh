@@ -16,7 +16,10 @@ catkin_make -C "$ws" --use-ninja -j"$jobs" \
   "$@" > "$ws/build.log" 2>&1 || { tail -60 "$ws/build.log"; echo "[build] failed, full log: $ws/build.log"; exit 1; }
 echo "[build] ok (log: $ws/build.log)"
 if [ -x .venv/bin/pip ] && [ -f training/pyproject.toml ]; then
-  if ! .venv/bin/python -c "import gohome_training" 2>/dev/null; then
+  # Reinstalled when pyproject.toml changes (new entry points), not only when missing.
+  stamp=.venv/.gohome-training-pyproject
+  if ! .venv/bin/python -c "import gohome_training" 2>/dev/null || ! cmp -s training/pyproject.toml "$stamp"; then
     .venv/bin/pip install -q --no-deps --no-build-isolation -e training
+    cp training/pyproject.toml "$stamp"
   fi
 fi

@@ -11,7 +11,9 @@ model: {}
 
 samples:
   stride: 10            # steps between two t_now of one target
-  cache_dir: null       # featurized-sample cache on disk (null: in memory)
+  cache_dir: null       # on-disk feature cache of file sources (feature_cache.py); null: featurize
+                        # into memory at every start (fine for small sources only)
+  cache_workers: null   # processes that build cache shards (null: one per CPU)
   mirror: false         # also train on every training scenario mirrored across y = 0
                         # (datasets/augment.py; validation is never mirrored)
 
@@ -27,7 +29,10 @@ train:
   device: cpu           # cpu, cuda, cuda:N, or auto (cuda when torch sees a GPU, else cpu);
                         # cuda trains in one process (torchrun/DDP stays on CPU with gloo)
   max_steps: null       # stop after this many optimizer steps (smoke tests)
-  samples_per_epoch: null  # draw this many windows at random each epoch (null: all of them)
+  samples_per_epoch: null  # windows per epoch (null: all of them); epochs walk through one random
+                           # permutation of the windows after another, so none repeats within a pass
+  checkpoint_minutes: 5 # minutes between mid-epoch checkpoints (checkpoint_last.pt); 0: epoch ends only
+  budget_minutes: null  # stop cleanly after this much wall-clock time (exit status 75); resume=auto goes on
   grad_clip: null
   log_every: 20         # steps between TensorBoard step scalars
   progress: true        # tqdm bars
@@ -39,7 +44,8 @@ loss:
   force_positive_lanes: true   # training: lanes holding the ground truth always reach the top-k
 
 eval:
-  max_samples: 200      # validation samples used for the sampler metrics (minFDE, MR)
+  windows: null         # validation windows evaluated after each epoch, evenly spaced (null: all)
+  max_samples: 200      # of those, the samples used for the sampler metrics (minFDE, MR)
   miss_threshold: 2.0   # metres
 
 out_dir: runs/default

@@ -82,11 +82,8 @@ def load_source(spec: str) -> List[Scenario]:
         return SOURCES[name](arg)
     from . import datasets
     if name in datasets.FORMATS:
-        kv = parse_kv(arg) if "=" in arg else {"inputs": arg}
-        inputs = [p for p in kv.get("inputs", "").split(";") if p]
-        if not inputs:
-            raise ValueError(f"data source '{spec}': no input files (e.g. {name}:/path/to/files)")
-        scenarios, report = datasets.load(name, inputs, kv.get("map"))
+        inputs, map_path, locations = _format_arg(spec)
+        scenarios, report = datasets.load(name, inputs, map_path, locations)
         return scenarios
     try:
         module = importlib.import_module(f"gohome_training.datasets.{name}")
@@ -96,6 +93,38 @@ def load_source(spec: str) -> List[Scenario]:
     if not hasattr(module, "load_scenarios"):
         raise ValueError(f"gohome_training.datasets.{name} has no load_scenarios(argument)")
     return module.load_scenarios(arg)
+
+
+def _format_arg(spec: str):
+    name, _, arg = spec.partition(":")
+    kv = parse_kv(arg) if "=" in arg else {"inputs": arg}
+    unknown = set(kv) - {"inputs", "map", "locations"}
+    if unknown:
+        raise ValueError(f"data source '{spec}': unknown keys {sorted(unknown)} (inputs, map, locations)")
+    inputs = [p for p in kv.get("inputs", "").split(";") if p]
+    if not inputs:
+        raise ValueError(f"data source '{spec}': no input files (e.g. {name}:/path/to/files)")
+    locations = [x for x in kv["locations"].split("+") if x] if "locations" in kv else None
+    return inputs, kv.get("map"), locations
+
+
+def source_files(spec: str, mirror: bool = False):
+    """The files behind a data source, for the feature cache: `splits:...` and the reader
+    formats; None for sources that are not files (synthetic, registered functions). mirror: each
+    file twice, as recorded and mirrored."""
+    from dataclasses import replace
+    from .datasets import registry, splits
+    name, _, arg = spec.partition(":")
+    if name == "splits":
+        files = splits.source_files_arg(arg)
+    elif name in registry.FORMATS and name not in SOURCES:
+        inputs, map_path, locations = _format_arg(spec)
+        files = registry.source_files(name, inputs, map_path, locations)
+    else:
+        return None
+    if mirror:
+        files = files + [replace(f, mirror=True) for f in files]
+    return files
 
 
 # ---- samples ---------------------------------------------------------------------------------
@@ -115,146 +144,130 @@ def enumerate_samples(scenarios: Sequence[Scenario], cfg: Mapping, stride: int =
 
 
 # ---- dataset ---------------------------------------------------------------------------------
-_ARRAY_KEYS = ("lane_points", "lane_piece", "agent_feats", "agent_ids", "target_hist", "frame",
-               "gt_future", "gt_valid", "gt_pixel", "lane_positive")
+def featurize_usable(featurizer: Featurizer, s: Sample, dropped: Dict[str, int]) -> Optional[dict]:
+    """The sample's features without raster cells, or None (counted in dropped by reason) when the
+    model cannot serve it: the featurizer rejects it, no lane in range, or the future is missing."""
+    try:
+        f = featurizer.featurize(s, with_cells=False)
+    except _core.InputError:
+        reason = "input_error"
+    else:
+        if len(f["lane_piece"]) == 0:
+            reason = "no_lanes"
+        elif not f["gt_valid"].all():
+            reason = "no_future"
+        else:
+            return f
+    dropped[reason] = dropped.get(reason, 0) + 1
+    return None
 
 
 class SampleDataset(torch.utils.data.Dataset):
-    """Featurized samples. prepare() featurizes every sample once (or finds it in cache_dir);
-    later epochs only read the cache and add the raster cells of the kept lanes (a cheap C++
-    transform of the map's cells, not stored to keep the cache small).
+    """Featurized samples held in memory (for small sources; file sources train from the on-disk
+    feature cache, feature_cache.py). prepare() featurizes every sample once; items add the raster
+    cells of every kept lane (with_cells, what evaluation and export feed the model), or carry
+    `graph` so that training computes the cells of the top lanes only.
 
     Samples the model cannot serve (no lane in range, ground truth missing) are dropped.
     """
 
-    def __init__(self, samples: Sequence[Sample], cfg: Mapping, cache_dir: Optional[str] = None,
-                 progress: bool = False):
+    def __init__(self, samples: Sequence[Sample], cfg: Mapping, progress: bool = False,
+                 with_cells: bool = True):
         self.cfg = dict(cfg)
+        self.with_cells = with_cells
         self.featurizer = Featurizer(cfg)
         self.samples: List[Sample] = list(samples)
-        self.cache_dir = Path(cache_dir) / self._config_hash() if cache_dir else None
         self.progress = progress
-        self._memory: List[Optional[dict]] = []
+        self._memory: List[dict] = []
         self.dropped: Dict[str, int] = {}
-        self.featurize_calls = 0  # how many samples this process featurized (tests check caching)
-
-    def _config_hash(self) -> str:
-        return hashlib.sha1(json.dumps(self.cfg, sort_keys=True).encode()).hexdigest()[:12]
-
-    def _path(self, s: Sample) -> Path:
-        key = f"{s.scenario.dataset}/{s.scenario.name}/{s.sample_id}"
-        return self.cache_dir / (hashlib.sha1(key.encode()).hexdigest() + ".npz")
+        self.featurize_calls = 0
 
     def prepare(self) -> "SampleDataset":
         from tqdm import tqdm
         kept, memory = [], []
-        if self.cache_dir:
-            self.cache_dir.mkdir(parents=True, exist_ok=True)
-        it = tqdm(self.samples, desc="featurize", disable=not self.progress)
-        for s in it:
-            path = self._path(s) if self.cache_dir else None
-            if path is not None and path.exists():
-                with np.load(path) as z:
-                    usable = bool(z["usable"])
-                if usable:
-                    kept.append(s)
-                    memory.append(None)
-                else:
-                    self.dropped["cached_unusable"] = self.dropped.get("cached_unusable", 0) + 1
-                continue
-            feats = self._featurize(s)
-            usable = feats is not None
-            if path is not None:
-                self._save(path, feats)
-            if usable:
+        for s in tqdm(self.samples, desc="featurize", disable=not self.progress):
+            self.featurize_calls += 1
+            feats = featurize_usable(self.featurizer, s, self.dropped)
+            if feats is not None:
                 kept.append(s)
-                memory.append(None if path is not None else feats)
+                memory.append(feats)
         self.samples, self._memory = kept, memory
+        self._graph_index: Dict[int, int] = {}
+        self._graph_scenarios: List[Scenario] = []
+        for smp in self.samples:
+            if id(smp.scenario) not in self._graph_index:
+                self._graph_index[id(smp.scenario)] = len(self._graph_scenarios)
+                self._graph_scenarios.append(smp.scenario)
         return self
 
-    def _featurize(self, s: Sample) -> Optional[dict]:
-        self.featurize_calls += 1
-        try:
-            f = self.featurizer.featurize(s, with_cells=False)
-        except _core.InputError:
-            self.dropped["input_error"] = self.dropped.get("input_error", 0) + 1
-            return None
-        if len(f["lane_piece"]) == 0:
-            self.dropped["no_lanes"] = self.dropped.get("no_lanes", 0) + 1
-            return None
-        if not f["gt_valid"].all():
-            self.dropped["no_future"] = self.dropped.get("no_future", 0) + 1
-            return None
-        return f
+    def lane_graph(self, g: int):
+        """The core LaneGraph of graph index g (an item's `graph`)."""
+        return self.featurizer.scenario(self._graph_scenarios[g]).graph
 
-    @staticmethod
-    def _save(path: Path, f: Optional[dict]) -> None:
-        tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
-        if f is None:
-            np.savez(tmp, usable=np.bool_(False))
-        else:
-            arrays = {k: f[k] for k in _ARRAY_KEYS}
-            for r, rel in enumerate(f["relations"]):
-                arrays[f"rel{r}"] = rel
-            np.savez(tmp, usable=np.bool_(True), **arrays)
-        os.replace(tmp, path)
-
-    def _load(self, i: int) -> dict:
-        f = self._memory[i]
-        if f is not None:
-            return f
-        with np.load(self._path(self.samples[i])) as z:
-            f = {k: z[k] for k in _ARRAY_KEYS}
-            f["relations"] = [z[f"rel{r}"] for r in range(4)]
-        return f
+    def sample_id(self, i: int) -> str:
+        return self.samples[i].sample_id
 
     def __len__(self) -> int:
         return len(self.samples)
 
     def __getitem__(self, i: int) -> dict:
-        f = dict(self._load(i))
-        f.update(self.featurizer.cells(self.samples[i], f))
+        f = dict(self._memory[i])
+        if self.with_cells:
+            f.update(self.featurizer.cells(self.samples[i], f))
+        else:
+            f["graph"] = self._graph_index[id(self.samples[i].scenario)]
         f["index"] = i
         return f
 
 
-# ---- collate ---------------------------------------------------------------------------------
+# ---- collate ----------------------------------------------------------------------------------
 def collate(items: Sequence[dict]) -> Dict[str, object]:
-    """Pads lanes and agents; relations become flat (dst, src) rows into the B*L lane rows."""
+    """Pads lanes and agents; relations become flat (dst, src) rows into the B*L lane rows.
+    Items with raster cells (cell_geom, cell_pixel) give them for every lane; items without
+    (training) carry lane_piece and graph instead, for cells_for_top_lanes."""
     b = len(items)
     n_lanes = max(1, max(len(it["lane_piece"]) for it in items))
     n_agents = max(1, max(len(it["agent_ids"]) for it in items))
     p = items[0]["lane_points"].shape[1]
     th = items[0]["agent_feats"].shape[1]
-    hw = items[0]["cell_geom"].shape[1]
+    with_cells = "cell_geom" in items[0]
     lane_points = torch.zeros(b, n_lanes, p, items[0]["lane_points"].shape[2])
     lane_mask = torch.zeros(b, n_lanes, dtype=torch.bool)
     lane_positive = torch.zeros(b, n_lanes)
+    lane_piece = torch.full((b, n_lanes), -1, dtype=torch.int64)
     agent_feats = torch.zeros(b, n_agents, th, items[0]["agent_feats"].shape[2])
     agent_mask = torch.zeros(b, n_agents, dtype=torch.bool)
-    cell_geom = torch.zeros(b, n_lanes, hw, items[0]["cell_geom"].shape[2])
-    cell_pixel = torch.full((b, n_lanes, hw), -1, dtype=torch.int64)
+    if with_cells:
+        hw = items[0]["cell_geom"].shape[1]
+        cell_geom = torch.zeros(b, n_lanes, hw, items[0]["cell_geom"].shape[2])
+        cell_pixel = torch.full((b, n_lanes, hw), -1, dtype=torch.int64)
     edges: List[List[torch.Tensor]] = [[] for _ in range(4)]
     for i, it in enumerate(items):
         nl, na = len(it["lane_piece"]), len(it["agent_ids"])
         lane_points[i, :nl] = torch.from_numpy(np.asarray(it["lane_points"]))
         lane_mask[i, :nl] = True
         lane_positive[i, :nl] = torch.from_numpy(np.asarray(it["lane_positive"], dtype=np.float32))
+        lane_piece[i, :nl] = torch.from_numpy(np.asarray(it["lane_piece"], dtype=np.int64))
         agent_feats[i, :na] = torch.from_numpy(np.asarray(it["agent_feats"]))
         agent_mask[i, :na] = True
-        cell_geom[i, :nl] = torch.from_numpy(np.asarray(it["cell_geom"]))
-        cell_pixel[i, :nl] = torch.from_numpy(np.asarray(it["cell_pixel"], dtype=np.int64))
+        if with_cells:
+            cell_geom[i, :nl] = torch.from_numpy(np.asarray(it["cell_geom"]))
+            cell_pixel[i, :nl] = torch.from_numpy(np.asarray(it["cell_pixel"], dtype=np.int64))
         for r in range(4):
             rel = torch.as_tensor(np.asarray(it["relations"][r], dtype=np.int64)).reshape(-1, 2)
             edges[r].append(rel.t() + i * n_lanes)
-    return dict(
-        lane_points=lane_points, lane_mask=lane_mask, lane_positive=lane_positive,
+    out = dict(
+        lane_points=lane_points, lane_mask=lane_mask, lane_positive=lane_positive, lane_piece=lane_piece,
         edges=[torch.cat(e, dim=1) if e else torch.zeros(2, 0, dtype=torch.int64) for e in edges],
         agent_feats=agent_feats, agent_mask=agent_mask,
         target_hist=torch.stack([torch.from_numpy(np.asarray(it["target_hist"])) for it in items]),
-        cell_geom=cell_geom, cell_pixel=cell_pixel,
         gt_future=torch.stack([torch.from_numpy(np.asarray(it["gt_future"])) for it in items]),
         gt_pixel=torch.tensor([int(it["gt_pixel"]) for it in items], dtype=torch.int64),
         frame=torch.tensor(np.stack([it["frame"] for it in items])),
         index=torch.tensor([int(it.get("index", -1)) for it in items]),
     )
+    if with_cells:
+        out.update(cell_geom=cell_geom, cell_pixel=cell_pixel)
+    if "graph" in items[0]:
+        out["graph"] = torch.tensor([int(it["graph"]) for it in items], dtype=torch.int64)
+    return out

@@ -4,13 +4,18 @@
     torchrun --nproc_per_node 2 -m gohome_training.train train.batch_size=16   # DDP, gloo, CPU
     gohome-train train.device=cuda ...                                           # one GPU
 
-Adam, lr halved at the configured epochs; tqdm; a checkpoint per epoch; TensorBoard scalars per
-epoch in out_dir/tb and a metrics.jsonl.
+Adam, lr halved at the configured epochs; tqdm; a checkpoint per epoch and every
+train.checkpoint_minutes within one; TensorBoard scalars in out_dir/tb and a metrics.jsonl.
+File sources (splits:..., a reader format) train from the on-disk feature cache when
+samples.cache_dir is set (feature_cache.py; gohome-cache builds it ahead).
 
-resume=auto picks up out_dir/checkpoint_last.pt when it exists: model, optimizer, schedule and
-random state, so the resumed run ends with the weights of an uninterrupted one (one process). It
-refuses a checkpoint written with another config (only epochs, max_steps, device, threads,
-workers, progress and paths may change), and a run that is already complete returns at once.
+resume=auto picks up out_dir/checkpoint_last.pt when it exists: model, optimizer, schedule, the
+position in the epoch and the random state, so the resumed run ends with the weights of an
+uninterrupted one, mid-epoch too, in one process or several. It refuses a checkpoint written
+with another config (only epochs, max_steps, budget, device, threads, workers, progress and paths
+may change), and a run that is already complete returns at once.
+train.budget_minutes: stop cleanly when it is spent (checkpoint written; exit status 75), so a
+long run goes on over several sessions by running the same command again.
 """
 from __future__ import annotations
 
@@ -23,7 +28,7 @@ import random
 import sys
 import time
 from pathlib import Path
-from typing import Dict, List, Mapping, Optional, Sequence
+from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 import torch
@@ -36,6 +41,7 @@ from .data import SampleDataset, collate, enumerate_samples, load_source
 from .losses import GohomeLoss
 from .modules.gohome import GOHOME, model_end_points, nearest_end_distance
 
+EXIT_BUDGET_SPENT = 75  # train.budget_minutes ran out: checkpoint written, run the command again
 DEFAULT_CONFIG = Path(__file__).resolve().parents[1] / "configs" / "default.yaml"
 
 
@@ -141,9 +147,9 @@ class TrainStep(nn.Module):
         self.loss_fn = loss_fn
         self.force_positive_lanes = force_positive_lanes
 
-    def forward(self, batch: Mapping[str, torch.Tensor]):
+    def forward(self, batch: Mapping[str, torch.Tensor], cells=None):
         priority = 2.0 * batch["lane_positive"] if self.force_positive_lanes else None
-        out = self.model(batch, priority)
+        out = self.model(batch, priority, cells)
         traj = self.model.complete(batch["target_hist"], batch["gt_future"][:, -1:]).squeeze(1)
         return self.loss_fn(out, batch, traj), out
 
@@ -156,11 +162,30 @@ def _dist_info():
     return rank, (dist.get_world_size() if dist.is_initialized() else 1)
 
 
+class TopLaneCells:
+    """cells for GOHOME.forward: the raster cells of the top lanes of one batch, computed by the
+    C++ featurizer from each item's lane graph (dataset.lane_graph), on the batch's device."""
+
+    def __init__(self, dataset, cfg: Mapping):
+        from . import _core
+        from .core import to_core_config
+        self.dataset = dataset
+        self.featurizer = _core.Featurizer(to_core_config(cfg))
+
+    def __call__(self, cpu_batch: Mapping, device: torch.device):
+        from .feature_cache import cells_for_top_lanes
+
+        def cells(top_lanes: torch.Tensor):
+            geom, pixel = cells_for_top_lanes(self.featurizer, self.dataset.lane_graph, cpu_batch, top_lanes)
+            return geom.to(device), pixel.to(device)
+        return None if "cell_geom" in cpu_batch else cells
+
+
 @torch.no_grad()
 def evaluate(model: GOHOME, loader, loss_fn: GohomeLoss, max_samples: int, miss_threshold: float,
-             device: torch.device = torch.device("cpu")) -> Dict[str, float]:
+             device: torch.device = torch.device("cpu"), cells: Optional[TopLaneCells] = None) -> Dict[str, float]:
     """Validation losses (true top-k, no forcing) and sampler metrics on up to max_samples, at the
-    model's own sampler settings."""
+    model's own sampler settings. cells: for batches without raster cells (TopLaneCells)."""
     num_modes = int(model.cfg["num_modes"])
     model.eval()
     sums: Dict[str, float] = {}
@@ -168,7 +193,7 @@ def evaluate(model: GOHOME, loader, loss_fn: GohomeLoss, max_samples: int, miss_
     fde, miss, recall = [], [], []
     for cpu_batch in loader:
         batch = to_device(cpu_batch, device)
-        out = model(batch)
+        out = model(batch, None, cells(cpu_batch, device) if cells is not None else None)
         traj = model.complete(batch["target_hist"], batch["gt_future"][:, -1:]).squeeze(1)
         losses = loss_fn(out, batch, traj)
         for k, v in losses.items():
@@ -212,27 +237,88 @@ def _init_weights(model: GOHOME, path: str, mcfg: Mapping) -> None:
 
 
 # ---- training --------------------------------------------------------------------------------
-def build_datasets(cfg: Mapping, mcfg: Mapping, progress: bool):
-    stride = int(cfg["samples"]["stride"])
-    cache_dir = cfg["samples"].get("cache_dir")
-    scenarios = load_source(cfg["data"])
-    if cfg["samples"].get("mirror"):
+def _dataset(spec: str, mcfg: Mapping, samples_cfg: Mapping, mirror: bool, progress: bool):
+    """A source as a training dataset without raster cells: from the feature cache when
+    samples.cache_dir is set and the source is files, else featurized in memory."""
+    from .data import source_files
+    stride = int(samples_cfg["stride"])
+    cache_dir = samples_cfg.get("cache_dir")
+    files = source_files(spec, mirror=mirror) if cache_dir else None
+    if files is not None:
+        from .feature_cache import CachedDataset, FeatureCache
+        workers = int(samples_cfg.get("cache_workers") or os.cpu_count() or 1)
+        shards = FeatureCache(cache_dir, mcfg, stride).ensure(files, workers=workers, progress=progress)
+        return CachedDataset(shards, mcfg)
+    scenarios = load_source(spec)
+    if mirror:
         from .datasets.augment import with_mirrored
-        scenarios = with_mirrored(scenarios)  # training only: validation stays as recorded
-    train_samples = enumerate_samples(scenarios, mcfg, stride=stride)
-    train = SampleDataset(train_samples, mcfg, cache_dir=cache_dir, progress=progress).prepare()
+        scenarios = with_mirrored(scenarios)
+    samples = enumerate_samples(scenarios, mcfg, stride=stride)
+    return SampleDataset(samples, mcfg, progress=progress, with_cells=False).prepare()
+
+
+def evenly_spaced(dataset, n: Optional[int]):
+    """At most n windows of dataset, evenly spaced over it (every file keeps its share)."""
+    if n is None or int(n) >= len(dataset):
+        return dataset
+    idx = np.linspace(0, len(dataset) - 1, int(n)).round().astype(np.int64)
+    return torch.utils.data.Subset(dataset, np.unique(idx).tolist())
+
+
+def build_datasets(cfg: Mapping, mcfg: Mapping, progress: bool):
+    scfg = cfg["samples"]
+    train = _dataset(cfg["data"], mcfg, scfg, bool(scfg.get("mirror")), progress)
     val = None
-    if cfg.get("val_data"):
-        val_samples = enumerate_samples(load_source(cfg["val_data"]), mcfg, stride=stride)
-        val = SampleDataset(val_samples, mcfg, cache_dir=cache_dir, progress=progress).prepare()
+    if cfg.get("val_data"):  # validation is never mirrored
+        val = _dataset(cfg["val_data"], mcfg, scfg, False, progress)
+        val = evenly_spaced(val, cfg.get("eval", {}).get("windows"))
     return train, val
+
+
+def _base_dataset(ds):
+    return ds.dataset if isinstance(ds, torch.utils.data.Subset) else ds
+
+
+class WindowOrder(torch.utils.data.Sampler):
+    """The order in which training visits the windows: an endless stream of passes, each a fresh
+    permutation seeded by (seed, pass); epoch e is positions [e*P, (e+1)*P) of that stream, with
+    P = samples_per_epoch (or every window). Rank r of W ranks takes every W-th position (P is
+    rounded down to a multiple of W, so every rank takes as many steps). The order depends on
+    nothing else, so a run resumed at any step draws what the uninterrupted run draws:
+    set_epoch(e, skip) starts epoch e after `skip` of this rank's windows."""
+
+    def __init__(self, n: int, seed: int, per_epoch: Optional[int] = None, rank: int = 0, world: int = 1):
+        self.n, self.seed, self.rank, self.world = int(n), int(seed), int(rank), int(world)
+        per = min(int(per_epoch), self.n) if per_epoch else self.n
+        self.per_epoch = max(self.world, per - per % self.world)
+        self.epoch, self.skip = 0, 0
+        self._pass_cache: Dict[int, torch.Tensor] = {}
+
+    def set_epoch(self, epoch: int, skip: int = 0) -> None:
+        self.epoch, self.skip = int(epoch), int(skip)
+
+    def _pass(self, p: int) -> torch.Tensor:
+        if p not in self._pass_cache:
+            g = torch.Generator().manual_seed(self.seed * 1_000_003 + p)
+            self._pass_cache = {p: torch.randperm(self.n, generator=g)}
+        return self._pass_cache[p]
+
+    def __len__(self) -> int:
+        return self.per_epoch // self.world - self.skip
+
+    def __iter__(self):
+        start = self.epoch * self.per_epoch
+        for k in range(self.rank + self.skip * self.world, self.per_epoch, self.world):
+            pos = start + k
+            yield int(self._pass(pos // self.n)[pos % self.n])
 
 
 # Keys that may differ between a run and its resumption: they change where, how fast or how
 # long it runs, not what one epoch computes.
 _RESUME_FREE_KEYS = {"resume", "out_dir", "train.epochs", "train.max_steps", "train.progress",
                      "train.device", "train.num_workers", "train.threads", "train.log_every",
-                     "samples.cache_dir"}
+                     "train.budget_minutes", "train.checkpoint_minutes", "samples.cache_dir",
+                     "samples.cache_workers"}
 
 
 def _flat(cfg: Mapping, prefix: str = "") -> Dict[str, object]:
@@ -268,8 +354,16 @@ def _load_resume(cfg: Mapping, out_dir: Path) -> Optional[dict]:
     return ckpt
 
 
+def _resume_point(ckpt: Mapping) -> Tuple[int, int]:
+    """(epoch, windows of this rank already done in it) where a checkpoint goes on."""
+    if "next_epoch" in ckpt:
+        return int(ckpt["next_epoch"]), int(ckpt["next_skip"])
+    return int(ckpt["epoch"]) + 1, 0  # an epoch-end checkpoint of an older version
+
+
 def _run_complete(ckpt: Mapping, tcfg: Mapping) -> bool:
-    if int(ckpt["epoch"]) + 1 >= int(tcfg["epochs"]):
+    epoch, skip = _resume_point(ckpt)
+    if epoch >= int(tcfg["epochs"]):
         return True
     max_steps = tcfg.get("max_steps")
     return max_steps is not None and int(ckpt["global_step"]) >= int(max_steps)
@@ -297,8 +391,29 @@ def _save_atomic(obj, path: Path) -> None:
     os.replace(tmp, path)
 
 
+class _Clock:
+    """When to write a mid-epoch checkpoint and when the budget is spent; rank 0 decides and the
+    other ranks follow, so that all stop at the same step."""
+
+    def __init__(self, tcfg: Mapping, world: int):
+        self.start = time.time()
+        self.last_save = self.start
+        self.every = float(tcfg.get("checkpoint_minutes") or 0) * 60.0
+        budget = tcfg.get("budget_minutes")
+        self.deadline = self.start + float(budget) * 60.0 if budget is not None else None
+        self.world = world
+
+    def poll(self) -> Tuple[bool, bool]:
+        now = time.time()
+        flags = torch.tensor([float(self.every > 0 and now - self.last_save >= self.every),
+                              float(self.deadline is not None and now >= self.deadline)])
+        if self.world > 1:
+            dist.broadcast(flags, 0)
+        return bool(flags[0]), bool(flags[1])
+
+
 def run(cfg: Mapping, datasets=None) -> dict:
-    """Trains per cfg. datasets: optional (train, val) SampleDatasets (tests). Returns a summary."""
+    """Trains per cfg. datasets: optional (train, val) datasets (tests). Returns a summary."""
     rank, world = _dist_info()
     tcfg, lcfg = cfg["train"], cfg["loss"]
     if tcfg.get("threads"):
@@ -310,56 +425,32 @@ def run(cfg: Mapping, datasets=None) -> dict:
     if rank == 0:
         out_dir.mkdir(parents=True, exist_ok=True)
     progress = bool(tcfg.get("progress", True)) and rank == 0
+    clock = _Clock(tcfg, world)
 
     resume_ckpt = _load_resume(cfg, out_dir)
     if resume_ckpt is not None and _run_complete(resume_ckpt, tcfg):
         # Nothing left to train: a resumable recipe re-enters finished stages at no cost.
-        print(f"gohome-train: {out_dir} already holds the whole run (epoch {int(resume_ckpt['epoch']) + 1}, "
+        print(f"gohome-train: {out_dir} already holds the whole run (epoch {_resume_point(resume_ckpt)[0]}, "
               f"step {int(resume_ckpt['global_step'])}); nothing to do", file=sys.stderr)
         return dict(rank=rank, world=world, device=str(device), global_step=int(resume_ckpt["global_step"]),
-                    step_losses=[], step_components=[], history=_read_history(out_dir, int(resume_ckpt["epoch"]) + 1),
-                    checkpoint=str(out_dir / "checkpoint_last.pt"), train_samples=None)
+                    step_losses=[], step_components=[], history=_read_history(out_dir, _resume_point(resume_ckpt)[0]),
+                    checkpoint=str(out_dir / "checkpoint_last.pt"), train_samples=None, complete=True)
     train_ds, val_ds = datasets if datasets is not None else build_datasets(cfg, mcfg, progress)
     if len(train_ds) == 0:
-        raise RuntimeError(f"no training samples (dropped: {train_ds.dropped})")
-    sampler = None
-    if world > 1:
-        sampler = torch.utils.data.distributed.DistributedSampler(
-            train_ds, num_replicas=world, rank=rank, shuffle=True, seed=int(cfg["seed"]))
-    # The window order of every epoch comes from this generator (single process). Its state is
-    # saved with each checkpoint, so a resumed run draws the windows the uninterrupted run would.
-    generator = torch.Generator().manual_seed(int(cfg["seed"]))
-    loader_generator = generator  # also seeds the loader's workers (nothing random runs in them)
-    per_epoch = tcfg.get("samples_per_epoch")
-    if per_epoch and world > 1:
-        raise ValueError("train.samples_per_epoch is not supported with several processes")
-    if sampler is None:
-        # Per epoch: a fresh random subset of the windows (without repeats), or all of them
-        # shuffled (what DataLoader(shuffle=True, generator=generator) builds itself).
-        sampler = torch.utils.data.RandomSampler(
-            train_ds, replacement=False, generator=generator,
-            num_samples=min(int(per_epoch), len(train_ds)) if per_epoch else None)
+        raise RuntimeError(f"no training samples (dropped: {getattr(train_ds, 'dropped', {})})")
+    batch_size = int(tcfg["batch_size"])
+    order = WindowOrder(len(train_ds), int(cfg["seed"]), tcfg.get("samples_per_epoch"), rank, world)
     workers = int(tcfg["num_workers"])
-    if resume_ckpt is not None and world == 1:
-        rng = resume_ckpt.get("rng")
-        if rng is None:
-            print("gohome-train: the resumed checkpoint holds no random state (written before it was "
-                  "saved): the remaining epochs draw their windows afresh from the seed", file=sys.stderr)
-        else:
-            generator.set_state(rng["sampler"])
-            if workers > 0:
-                # Persistent workers: the uninterrupted run drew its loader seed from the generator
-                # once, before epoch 1. A separate generator keeps the resumed loader's first draw
-                # from shifting the sampler's stream. (Without workers, every epoch draws one.)
-                loader_generator = torch.Generator().manual_seed(int(cfg["seed"]) + int(resume_ckpt["epoch"]) + 1)
     loader = torch.utils.data.DataLoader(
-        train_ds, batch_size=int(tcfg["batch_size"]), shuffle=False, sampler=sampler,
-        num_workers=workers, collate_fn=collate, generator=loader_generator, worker_init_fn=_worker_init,
-        persistent_workers=workers > 0, drop_last=False, pin_memory=device.type == "cuda")
+        train_ds, batch_size=batch_size, shuffle=False, sampler=order, num_workers=workers,
+        collate_fn=collate, worker_init_fn=_worker_init, persistent_workers=False,
+        drop_last=False, pin_memory=device.type == "cuda")
     val_loader = None
     if val_ds is not None and len(val_ds) and rank == 0:
-        val_loader = torch.utils.data.DataLoader(val_ds, batch_size=int(tcfg["batch_size"]),
+        val_loader = torch.utils.data.DataLoader(val_ds, batch_size=batch_size,
                                                  shuffle=False, num_workers=0, collate_fn=collate)
+    train_cells = TopLaneCells(_base_dataset(train_ds), mcfg)
+    val_cells = TopLaneCells(_base_dataset(val_ds), mcfg) if val_loader is not None else None
 
     torch.manual_seed(int(cfg["seed"]))  # same initial weights on every rank
     model = GOHOME(mcfg)
@@ -372,7 +463,9 @@ def run(cfg: Mapping, datasets=None) -> dict:
     scheduler = torch.optim.lr_scheduler.MultiStepLR(
         optimizer, milestones=[int(m) for m in tcfg["lr_milestones"]], gamma=float(tcfg["lr_gamma"]))
 
-    start_epoch, global_step = 0, 0
+    start_epoch, skip, global_step, samples_seen = 0, 0, 0, 0
+    sums: Dict[str, float] = {}
+    n_steps, epoch_seconds = 0, 0.0
     if cfg.get("init_from"):
         _init_weights(model, str(cfg["init_from"]), mcfg)
     history = []
@@ -381,7 +474,13 @@ def run(cfg: Mapping, datasets=None) -> dict:
         model.load_state_dict(ckpt["model"])
         optimizer.load_state_dict(ckpt["optimizer"])
         scheduler.load_state_dict(ckpt["scheduler"])
-        start_epoch, global_step = int(ckpt["epoch"]) + 1, int(ckpt["global_step"])
+        start_epoch, skip = _resume_point(ckpt)
+        global_step = int(ckpt["global_step"])
+        samples_seen = int(ckpt.get("samples_seen", 0))
+        partial = ckpt.get("partial_epoch") or {}
+        if skip and partial:
+            sums, n_steps = dict(partial["sums"]), int(partial["steps"])
+            epoch_seconds = float(partial["seconds"])
         if "rng" in ckpt:
             torch.set_rng_state(ckpt["rng"]["torch"])
             np.random.set_state(ckpt["rng"]["numpy"])
@@ -399,26 +498,49 @@ def run(cfg: Mapping, datasets=None) -> dict:
         writer = SummaryWriter(str(out_dir / "tb"))
     from tqdm import tqdm
 
+    def save(epoch: int, next_epoch: int, next_skip: int, tag: Optional[str]) -> None:
+        if rank != 0:
+            return
+        rng = dict(torch=torch.get_rng_state(), numpy=np.random.get_state(), python=random.getstate())
+        ckpt = dict(model=model.state_dict(), optimizer=optimizer.state_dict(),
+                    scheduler=scheduler.state_dict(), epoch=epoch, next_epoch=next_epoch,
+                    next_skip=next_skip, global_step=global_step, samples_seen=samples_seen,
+                    partial_epoch=dict(sums=sums, steps=n_steps, seconds=epoch_seconds) if next_skip else None,
+                    model_config=mcfg, config=dict(cfg), rng=rng)
+        if tag:
+            _save_atomic(ckpt, out_dir / tag)
+        _save_atomic(ckpt, out_dir / "checkpoint_last.pt")
+
     max_steps = tcfg.get("max_steps")
+    step_times = os.environ.get("GOHOME_STEP_TIMES") == "1" and rank == 0
+    release_every = 200  # steps between dropping the feature cache's mapped pages (RSS)
     step_losses: List[float] = []
     step_components: List[Dict[str, float]] = []
     epochs = int(tcfg["epochs"])
+    stopped = False
     for epoch in range(start_epoch, epochs):
-        if hasattr(sampler, "set_epoch"):  # DistributedSampler
-            sampler.set_epoch(epoch)
-        sums: Dict[str, float] = {}
-        n = 0
+        order.set_epoch(epoch, skip)
+        done_in_epoch = skip  # windows of this rank
+        skip = 0
+        if done_in_epoch == 0:
+            sums, n_steps, epoch_seconds = {}, 0, 0.0
         t0 = time.time()
         bar = tqdm(loader, desc=f"epoch {epoch + 1}/{epochs}", disable=not progress, leave=False)
+        t_step = time.time()
         for batch in bar:
-            losses, _ = step_module(to_device(batch, device))
+            losses, _ = step_module(to_device(batch, device), train_cells(batch, device))
             optimizer.zero_grad(set_to_none=True)
             losses["loss"].backward()
             if tcfg.get("grad_clip"):
                 nn.utils.clip_grad_norm_(model.parameters(), float(tcfg["grad_clip"]))
             optimizer.step()
+            if step_times:  # bench/train_throughput.py reads these
+                print(f"step_time {time.time() - t_step:.6f}", file=sys.stderr, flush=True)
+                t_step = time.time()
             global_step += 1
-            n += 1
+            n_steps += 1
+            done_in_epoch += len(batch["index"])
+            samples_seen += len(batch["index"]) * world
             values = {k: float(v.detach()) for k, v in losses.items()}
             for k, v in values.items():
                 sums[k] = sums.get(k, 0.0) + v
@@ -427,17 +549,38 @@ def run(cfg: Mapping, datasets=None) -> dict:
             bar.set_postfix(loss=f"{values['loss']:.4f}")
             if writer is not None and global_step % int(tcfg.get("log_every", 20)) == 0:
                 writer.add_scalar("step/loss", values["loss"], global_step)
+                writer.add_scalar("step/samples_seen", samples_seen, global_step)
+            if global_step % release_every == 0 and hasattr(_base_dataset(train_ds), "release"):
+                _base_dataset(train_ds).release()
             if max_steps is not None and global_step >= int(max_steps):
                 break
-        metrics = {f"train/{k}": v / max(1, n) for k, v in sums.items()}
+            if done_in_epoch >= order.per_epoch // world:
+                continue  # the epoch's end writes the checkpoint
+            save_now, out_of_time = clock.poll()
+            if out_of_time or save_now:
+                epoch_seconds += time.time() - t0
+                t0 = time.time()
+                save(epoch, epoch, done_in_epoch, None)
+                clock.last_save = time.time()
+                if out_of_time:
+                    stopped = True
+                    break
+        if stopped:
+            if rank == 0:
+                print(f"gohome-train: budget of {tcfg.get('budget_minutes')} min spent at epoch {epoch + 1}, "
+                      f"step {global_step}; checkpoint written, the same command goes on", file=sys.stderr)
+            break
+        epoch_seconds += time.time() - t0
+        metrics = {f"train/{k}": v / max(1, n_steps) for k, v in sums.items()}
         metrics["train/lr"] = optimizer.param_groups[0]["lr"]
-        metrics["train/seconds"] = time.time() - t0
+        metrics["train/seconds"] = epoch_seconds
+        metrics["train/samples_seen"] = samples_seen
         scheduler.step()
         if rank == 0:
             if val_loader is not None:
                 ecfg = cfg.get("eval", {})
                 val = evaluate(model, val_loader, loss_fn, int(ecfg.get("max_samples", 200)),
-                               float(ecfg.get("miss_threshold", 2.0)), device)
+                               float(ecfg.get("miss_threshold", 2.0)), device, val_cells)
                 metrics.update({f"val/{k}": v for k, v in val.items()})
             for k, v in metrics.items():
                 writer.add_scalar(k, v, epoch + 1)
@@ -446,22 +589,18 @@ def run(cfg: Mapping, datasets=None) -> dict:
             history.append(record)
             with open(out_dir / "metrics.jsonl", "a") as f:
                 f.write(json.dumps(record) + "\n")
-            rng = dict(sampler=generator.get_state(), torch=torch.get_rng_state(),
-                       numpy=np.random.get_state(), python=random.getstate())
-            ckpt = dict(model=model.state_dict(), optimizer=optimizer.state_dict(),
-                        scheduler=scheduler.state_dict(), epoch=epoch, global_step=global_step,
-                        model_config=mcfg, config=dict(cfg), rng=rng)
-            _save_atomic(ckpt, out_dir / f"checkpoint_epoch{epoch + 1:03d}.pt")
-            _save_atomic(ckpt, out_dir / "checkpoint_last.pt")
+        save(epoch, epoch + 1, 0, f"checkpoint_epoch{epoch + 1:03d}.pt")
+        clock.last_save = time.time()
         if world > 1:
             dist.barrier()
         if max_steps is not None and global_step >= int(max_steps):
             break
     if writer is not None:
         writer.close()
+    complete = not stopped and (global_step >= int(max_steps) if max_steps is not None else True)
     summary = dict(rank=rank, world=world, device=str(device), global_step=global_step, step_losses=step_losses,
                    step_components=step_components, history=history, checkpoint=str(out_dir / "checkpoint_last.pt"),
-                   train_samples=len(train_ds))
+                   train_samples=len(train_ds), samples_seen=samples_seen, complete=complete)
     if rank == 0:
         with open(out_dir / "summary.json", "w") as f:
             json.dump({k: v for k, v in summary.items() if not k.startswith("step_")}, f, indent=1)
@@ -482,7 +621,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     summary = run(cfg)
     if summary["rank"] == 0:
         print(json.dumps({k: v for k, v in summary.items() if not k.startswith("step_") and k != "history"}))
-    return 0
+    return 0 if summary["complete"] else EXIT_BUDGET_SPENT
 
 
 if __name__ == "__main__":

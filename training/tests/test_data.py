@@ -29,20 +29,6 @@ def test_epoch_two_does_not_featurize(small_dataset):
     assert small_dataset.featurize_calls == calls
 
 
-def test_disk_cache_round_trip(tmp_path, synthetic_scenarios, small_cfg):
-    samples = enumerate_samples(synthetic_scenarios[:1], small_cfg, stride=20)
-    first = SampleDataset(samples, small_cfg, cache_dir=str(tmp_path)).prepare()
-    assert first.featurize_calls == len(samples)
-    second = SampleDataset(samples, small_cfg, cache_dir=str(tmp_path)).prepare()
-    assert second.featurize_calls == 0
-    assert len(second) == len(first)
-    a, b = first[0], second[0]
-    for key in ("lane_points", "agent_feats", "cell_geom", "cell_pixel", "gt_future", "lane_positive"):
-        np.testing.assert_array_equal(a[key], b[key])
-    for ra, rb in zip(a["relations"], b["relations"]):
-        np.testing.assert_array_equal(ra, rb)
-
-
 def test_collate_offsets_relations(small_dataset):
     items = [small_dataset[0], small_dataset[1]]
     batch = collate(items)

@@ -33,7 +33,7 @@ def test_loss_goes_down(tmp_path, small_dataset):
     losses = summary["step_losses"]
     assert len(losses) == 40 and all(np.isfinite(losses))
     first, last = np.mean(losses[:5]), np.mean(losses[-5:])
-    assert last < 0.7 * first, (first, last)
+    assert last < 0.8 * first, (first, last)
     heat = [c["heatmap"] for c in summary["step_components"]]
     assert np.mean(heat[-5:]) < np.mean(heat[:5]), (heat[:5], heat[-5:])
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import List, Optional, Sequence, Tuple
 
+import lzma
 import numpy as np
 import pandas as pd
 
@@ -35,12 +36,30 @@ CASE_HIST_FRAMES = 10   # frames of history incl. the current one in a v1.2 case
 CASE_SUFFIXES = ("_train", "_val", "_obs", "_test")
 
 
+TRACK_FILE_SUFFIXES = (".csv", ".csv.xz")
+
+
+def file_stem(path) -> str:
+    """The name without .csv or .csv.xz (`vehicle_tracks_000.csv.xz` -> `vehicle_tracks_000`)."""
+    name = Path(path).name
+    for suf in sorted(TRACK_FILE_SUFFIXES, key=len, reverse=True):
+        if name.endswith(suf):
+            return name[: -len(suf)]
+    return Path(path).stem
+
+
+def is_recorded_track_file(path) -> bool:
+    name = Path(path).name
+    return name.startswith(("vehicle_tracks_", "pedestrian_tracks_")) and name.endswith(TRACK_FILE_SUFFIXES)
+
+
 def scenario_name_of(path) -> str:
-    """The INTERACTION scenario (map) name a track or case file belongs to."""
+    """The INTERACTION scenario (map) name a track or case file belongs to: the location folder of
+    a recorded track file, the case file's stem without _train/_val/_obs/_test."""
     path = Path(path)
-    if path.name.startswith("vehicle_tracks_") or path.name.startswith("pedestrian_tracks_"):
+    if is_recorded_track_file(path):
         return path.parent.name
-    stem = path.stem
+    stem = file_stem(path)
     for suf in CASE_SUFFIXES:
         if stem.endswith(suf):
             return stem[: -len(suf)]
@@ -48,9 +67,11 @@ def scenario_name_of(path) -> str:
 
 
 def _load(path: Path, extra: Sequence[str]) -> pd.DataFrame:
+    # pandas decompresses .xz while it reads (compression inferred from the name): no temporary file.
     try:
         df = pd.read_csv(path, dtype=str, keep_default_na=False)
-    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
+    except (OSError, EOFError, lzma.LZMAError, pd.errors.ParserError, pd.errors.EmptyDataError,
+            UnicodeDecodeError) as e:
         raise DatasetError(path, None, f"cannot read CSV: {e}") from None
     missing = [c for c in list(extra) + TRACK_COLUMNS if c not in df.columns]
     if missing:
@@ -123,12 +144,14 @@ def velocity_opposes_motion(track: Track, min_speed: float = 1.0) -> bool:
 
 
 def read_tracks(path, lanelets: Optional[List[Lanelet]] = None) -> Tuple[Scenario, ReadReport]:
-    """A recorded track file: one Scenario named after the file stem."""
+    """A recorded track file (.csv or .csv.xz): one Scenario named after the file stem."""
     path = Path(path)
     report = ReadReport()
     df = _load(path, [])
+    if len(df) == 0:
+        raise DatasetError(path, None, "no rows after the header")
     tracks = _tracks(df, path, report)
-    return Scenario("interaction", path.stem, list(lanelets or []), tracks, dt=DT), report
+    return Scenario("interaction", file_stem(path), list(lanelets or []), tracks, dt=DT), report
 
 
 def read_cases(path, lanelets: Optional[List[Lanelet]] = None) -> Tuple[List[Scenario], ReadReport]:
@@ -136,6 +159,8 @@ def read_cases(path, lanelets: Optional[List[Lanelet]] = None) -> Tuple[List[Sce
     path = Path(path)
     report = ReadReport()
     df = _load(path, ["case_id"])
+    if len(df) == 0:
+        raise DatasetError(path, None, "no rows after the header")
     raw_cols = pd.read_csv(path, nrows=0).columns
     if "track_to_predict" in raw_cols:
         flags = pd.to_numeric(pd.read_csv(path, usecols=["track_to_predict"])["track_to_predict"],
@@ -154,18 +179,23 @@ def read_cases(path, lanelets: Optional[List[Lanelet]] = None) -> Tuple[List[Sce
         targets = []
         if "track_to_predict" in g.columns:
             targets = sorted({int(t) for t in g["track_id"][g["track_to_predict"] == 1]})
-        out.append(Scenario("interaction", f"{path.stem}/{cid_i}", lanes, tracks, dt=DT,
+        out.append(Scenario("interaction", f"{file_stem(path)}/{cid_i}", lanes, tracks, dt=DT,
                             current_time=round(t0 + (CASE_HIST_FRAMES - 1) * DT, 6),
                             target_ids=targets))
     return out, report
 
 
+def _open_text(path: Path):
+    return lzma.open(path, "rt", encoding="utf-8") if str(path).endswith(".xz") else \
+        open(path, "r", encoding="utf-8")
+
+
 def is_case_file(path) -> bool:
     try:
-        with open(path, "r", encoding="utf-8") as f:
+        with _open_text(Path(path)) as f:
             header = f.readline()
-    except OSError as e:
-        raise DatasetError(path, None, str(e)) from None
+    except (OSError, EOFError, lzma.LZMAError, UnicodeDecodeError) as e:
+        raise DatasetError(path, None, f"cannot read: {e}") from None
     return header.strip().split(",")[0].strip() == "case_id"
 
 

@@ -8,6 +8,7 @@ beside the input. An input without a map is an error (predictions need one).
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
 
@@ -17,26 +18,75 @@ from .report import DatasetError, ReadReport
 from .scene import Lanelet, Scenario
 
 FORMATS = ("interaction", "av2", "commonroad", "scenarionet")
-_PATTERNS = {"interaction": "*.csv", "av2": "scenario_*.parquet", "commonroad": "*.xml",
-             "scenarionet": "*.pkl"}
+_PATTERNS = {"interaction": ("*.csv", "*.csv.xz"), "av2": ("scenario_*.parquet",),
+             "commonroad": ("*.xml",), "scenarionet": ("*.pkl",)}
 
 
-def expand_inputs(fmt: str, inputs: Sequence) -> List[Path]:
-    """Files as given; folders searched recursively for the format's files, sorted."""
+def expand_inputs(fmt: str, inputs: Sequence, locations: Optional[Sequence[str]] = None) -> List[Path]:
+    """Files as given; folders searched recursively for the format's files, sorted.
+    locations (INTERACTION): keep only the files whose scenario (location folder) is listed."""
     if fmt not in FORMATS:
         raise ValueError(f"unknown format {fmt!r}; one of {', '.join(FORMATS)}")
     out: List[Path] = []
     for p in map(Path, inputs):
         if p.is_dir():
-            found = sorted(p.rglob(_PATTERNS[fmt]))
+            found = sorted({f for pat in _PATTERNS[fmt] for f in p.rglob(pat)})
             if not found:
-                raise DatasetError(p, None, f"no {_PATTERNS[fmt]} files for format {fmt}")
+                raise DatasetError(p, None, f"no {' or '.join(_PATTERNS[fmt])} files for format {fmt}")
             out.extend(found)
         elif p.exists():
             out.append(p)
         else:
             raise DatasetError(p, None, "no such file or folder")
+    if fmt == "interaction":
+        by_stem: Dict[Tuple[Path, str], Path] = {}
+        for f in out:
+            key = (f.parent.resolve(), interaction.file_stem(f))
+            if key in by_stem and by_stem[key] != f:
+                raise DatasetError(f, None, f"the same recording as {by_stem[key].name}; keep one of them")
+            by_stem[key] = f
+        if locations is not None:
+            known = set(locations)
+            out = [f for f in out if interaction.scenario_name_of(f) in known]
+            missing = known - {interaction.scenario_name_of(f) for f in out}
+            if missing:
+                raise DatasetError(inputs[0] if inputs else "", None,
+                                   f"no track files of the locations {sorted(missing)}")
+    elif locations is not None:
+        raise ValueError(f"locations= selects INTERACTION locations, not {fmt} files")
     return out
+
+
+@dataclass(frozen=True)
+class SourceFile:
+    """One input file of a reader format, with its map: the unit that the feature cache builds
+    one shard of (datasets/cache.py). mirror: the scenario mirrored across y = 0 (training)."""
+    fmt: str
+    path: Path
+    map_path: Optional[Path] = None
+    mirror: bool = False
+
+
+def source_files(fmt: str, inputs: Sequence, map_path=None,
+                 locations: Optional[Sequence[str]] = None) -> List[SourceFile]:
+    """The files `load` would read, each with the map it would take (INTERACTION: the location's
+    map, an error naming the file when there is none)."""
+    files = expand_inputs(fmt, inputs, locations)
+    out = []
+    for f in files:
+        m = find_interaction_map(f, map_path) if fmt == "interaction" else (
+            Path(map_path) if map_path is not None else None)
+        out.append(SourceFile(fmt, f, m))
+    return out
+
+
+def read_source_file(source: SourceFile) -> Tuple[List[Scenario], ReadReport]:
+    """The scenarios of one SourceFile (mirrored when it says so)."""
+    scenarios, report = load(source.fmt, [source.path], source.map_path)
+    if source.mirror:
+        from .augment import mirror_scenario
+        scenarios = [mirror_scenario(sc) for sc in scenarios]
+    return scenarios, report
 
 
 def find_interaction_map(track_file: Path, map_path: Optional[Path] = None) -> Path:
@@ -74,11 +124,13 @@ class _MapCache:
         return self.maps[path]
 
 
-def load(fmt: str, inputs: Sequence, map_path=None) -> Tuple[List[Scenario], ReadReport]:
+def load(fmt: str, inputs: Sequence, map_path=None,
+         locations: Optional[Sequence[str]] = None) -> Tuple[List[Scenario], ReadReport]:
     """Reads every input of one format. map_path: INTERACTION .osm file or folder; AV2 map json
-    (only with a single input; by default the log_map_archive beside each parquet)."""
+    (only with a single input; by default the log_map_archive beside each parquet).
+    locations: INTERACTION locations to keep (folder names), None for all."""
     report = ReadReport()
-    files = expand_inputs(fmt, inputs)
+    files = expand_inputs(fmt, inputs, locations)
     scenarios: List[Scenario] = []
     if fmt == "interaction":
         cache = _MapCache(report)
@@ -107,19 +159,25 @@ def load(fmt: str, inputs: Sequence, map_path=None) -> Tuple[List[Scenario], Rea
     return scenarios, report
 
 
-def load_scenarios_arg(fmt: str, arg: str) -> List[Scenario]:
-    """The training data hook (gohome_training.data.load_source: `data=<format>:<argument>`).
-
-    argument: a path, or `path=P1+P2[,map=FILE_OR_DIR]`. The read report goes out as one warning."""
+def parse_source_arg(fmt: str, arg: str):
+    """`P1+P2` or `path=P1+P2[,map=...][,locations=A+B]` -> (paths, map_path, locations)."""
     arg = arg.strip()
     if "=" in arg:
         kv = dict(part.split("=", 1) for part in arg.split(",") if part.strip())
-        unknown = set(kv) - {"path", "map"}
+        unknown = set(kv) - {"path", "map", "locations"}
         if unknown or "path" not in kv:
-            raise ValueError(f"{fmt} source: expected path=...[,map=...], got {arg!r}")
-        paths, map_path = kv["path"].split("+"), kv.get("map")
-    else:
-        paths, map_path = arg.split("+"), None
-    scenarios, report = load(fmt, [p for p in paths if p], map_path)
+            raise ValueError(f"{fmt} source: expected path=...[,map=...][,locations=...], got {arg!r}")
+        locations = [x for x in kv["locations"].split("+") if x] if "locations" in kv else None
+        return [p for p in kv["path"].split("+") if p], kv.get("map"), locations
+    return [p for p in arg.split("+") if p], None, None
+
+
+def load_scenarios_arg(fmt: str, arg: str) -> List[Scenario]:
+    """The training data hook (gohome_training.data.load_source: `data=<format>:<argument>`).
+
+    argument: a path, or `path=P1+P2[,map=FILE_OR_DIR][,locations=L1+L2]`. The read report goes
+    out as one warning."""
+    paths, map_path, locations = parse_source_arg(fmt, arg)
+    scenarios, report = load(fmt, paths, map_path, locations)
     report.warn(f"{fmt} source {arg}")
     return scenarios

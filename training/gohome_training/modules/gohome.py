@@ -126,17 +126,32 @@ class GOHOME(nn.Module):
 
     # ---------------------------------------------------------------------------------------
     def forward(self, batch: Mapping[str, torch.Tensor],
-                lane_priority: Optional[torch.Tensor] = None) -> Dict[str, torch.Tensor]:
-        """Encoders, graph, ranking, rasters and projection.
+                lane_priority: Optional[torch.Tensor] = None, cells=None) -> Dict[str, torch.Tensor]:
+        """rank, then the rasters of the top lanes and the heatmap.
 
         batch: lane_points (B, L, P, 5), lane_mask (B, L), edges [4 x (2, E)] flat (dst, src),
-        agent_feats (B, N, Th, 6), agent_mask (B, N), cell_geom (B, L, h*w, 6),
-        cell_pixel (B, L, h*w) int64 (-1 outside the heatmap).
+        agent_feats (B, N, Th, 6), agent_mask (B, N), and the raster cells of every lane,
+        cell_geom (B, L, h*w, 6), cell_pixel (B, L, h*w) int64 (-1 outside the heatmap); or,
+        without those, cells: a function top_lanes (B, k) -> (geom (B, k, h*w, 6),
+        pixel (B, k, h*w)) that gives the cells of the selected lanes only (training).
         lane_priority (B, L): added to the scores for the top-k choice only (training can force
         the ground-truth lanes into the raster stage); None at inference.
         Returns the activations named as in gohome::Workspace, plus heatmap (B, H*W) and its
         support: heatmap_index (U,) ascending flat indices sample*H*W + pixel, heatmap_values (U,).
         """
+        ranked = self.rank(batch, lane_priority)
+        top_lanes = ranked["top_lanes"]
+        if cells is None:
+            geom, pixel = self.gather_cells(top_lanes, batch["cell_geom"], batch["cell_pixel"])
+        else:
+            geom, pixel = cells(top_lanes)
+        heat = self.rasterize(ranked["graph2"], top_lanes, geom, pixel)
+        heat.update(ranked)
+        return heat
+
+    def rank(self, batch: Mapping[str, torch.Tensor],
+             lane_priority: Optional[torch.Tensor] = None) -> Dict[str, torch.Tensor]:
+        """Encoders, graph and lane ranking: everything before the rasters (steps 1-9)."""
         lane_points = batch["lane_points"]
         lane_mask = batch["lane_mask"]
         agent_mask = batch["agent_mask"]
@@ -165,13 +180,19 @@ class GOHOME(nn.Module):
         graph2 = graph2_rows.index_select(0, lane_pos).view(b, n_lanes, c)
         lane_scores = torch.sigmoid(self.lane_score(graph2_rows)).squeeze(-1)
         lane_scores = lane_scores.index_select(0, lane_pos).view(b, n_lanes)
-
         top_lanes = self.select_top_lanes(lane_scores, lane_mask, lane_priority)
-        heat = self.rasterize(graph2, top_lanes, batch["cell_geom"], batch["cell_pixel"])
-        heat.update(lane_enc=lane_enc.index_select(0, lane_pos).view(b, n_lanes, c), graph1=lanes_b,
+        return dict(lane_enc=lane_enc.index_select(0, lane_pos).view(b, n_lanes, c), graph1=lanes_b,
                     agent_enc=agent_enc, agents=agents, graph2=graph2, lane_scores=lane_scores,
                     top_lanes=top_lanes)
-        return heat
+
+    @staticmethod
+    def gather_cells(top_lanes: torch.Tensor, cell_geom: torch.Tensor, cell_pixel: torch.Tensor):
+        """The cells of the selected lanes out of every lane's: (B, k, h*w, 6), (B, k, h*w)."""
+        sel = top_lanes.clamp(min=0)
+        hw = cell_geom.shape[2]
+        geom = torch.gather(cell_geom, 1, sel[:, :, None, None].expand(-1, -1, hw, cell_geom.shape[-1]))
+        pixel = torch.gather(cell_pixel, 1, sel[:, :, None].expand(-1, -1, hw))
+        return geom, pixel
 
     def select_top_lanes(self, scores: torch.Tensor, lane_mask: torch.Tensor,
                          priority: Optional[torch.Tensor] = None) -> torch.Tensor:
@@ -185,9 +206,10 @@ class GOHOME(nn.Module):
         rank = torch.arange(k, device=scores.device).expand_as(order)
         return torch.where(rank < lane_mask.sum(1, keepdim=True), order, torch.full_like(order, -1))
 
-    def rasterize(self, graph2: torch.Tensor, top_lanes: torch.Tensor, cell_geom: torch.Tensor,
-                  cell_pixel: torch.Tensor) -> Dict[str, torch.Tensor]:
-        """Steps 10-13: lane rasters of the top lanes, image connection, cell head, heatmap."""
+    def rasterize(self, graph2: torch.Tensor, top_lanes: torch.Tensor, geom: torch.Tensor,
+                  pixel: torch.Tensor) -> Dict[str, torch.Tensor]:
+        """Steps 10-13: lane rasters of the top lanes, image connection, cell head, heatmap.
+        geom (B, k, h*w, 6), pixel (B, k, h*w): the cells of the top lanes, in top_lanes' order."""
         b, k = top_lanes.shape
         hw = self.h * self.w
         rc = self.rc
@@ -197,8 +219,6 @@ class GOHOME(nn.Module):
         long = self.raster_long(g_sel).view(b, k, self.h, 1, rc)
         lat = self.raster_lat(g_sel).view(b, k, 1, self.w, rc)
         cell_feats = torch.relu(long + lat).reshape(b, k, hw, rc)
-        geom = torch.gather(cell_geom, 1, sel[:, :, None, None].expand(-1, -1, hw, cell_geom.shape[-1]))
-        pixel = torch.gather(cell_pixel, 1, sel[:, :, None].expand(-1, -1, hw))
         pixel = torch.where(sel_valid[:, :, None], pixel, torch.full_like(pixel, -1))
 
         # Image connection over the cells that land in the heatmap, per sample. Cells outside it
