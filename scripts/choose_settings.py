@@ -1,21 +1,20 @@
 #!/usr/bin/env python3
-"""Picks the default model and the sampler settings from scripts/tune_sampler.py --json outputs.
+"""Picks the default model and its sampler settings from scripts/tune_sampler.py --json outputs.
 
-    python scripts/choose_settings.py tuning_s0.json tuning_s1.json
-    -> prints "DEFAULT TOP_K RADIUS STEPS OTHER OTHER_TOP_K" (DEFAULT, OTHER: indices into the
-       arguments; STEPS: sampler_mean_shift_steps)
+    python scripts/choose_settings.py tuning.json [tuning_other.json ...]
+    -> prints "DEFAULT TOP_K RADIUS STEPS" (DEFAULT: index into the arguments; STEPS:
+       sampler_mean_shift_steps)
 
-Per model: the lowest INTERACTION minFDE6 among the (top_k, radius, steps) rows with MR6 <= 5 %
-(the project's targets), or among all rows when none reaches it. The default model is the one
-whose choice is better by the same rule. The other model keeps the default's radius and steps,
-because ensembled models share one sampler; its top_k is chosen by the rule among those rows.
+Per model: the lowest INTERACTION minFDE6 among the (top_k, radius, steps) rows with MR6 <= 4 %
+(the project's target), or among all rows when none reaches it. With several models, the
+default is the one whose choice is better by the same rule.
 """
 from __future__ import annotations
 
 import json
 import sys
 
-MAX_MR = 0.05
+MAX_MR = 0.04
 
 
 def choose(rows):
@@ -28,19 +27,21 @@ def rank(row):
 
 
 def main(paths) -> int:
-    if len(paths) != 2:
+    if not paths or any(p in ("-h", "--help") for p in paths):
         print(__doc__, file=sys.stderr)
-        return 2
-    tables = [json.load(open(p)) for p in paths]
+        return 0 if paths else 2
+    tables = []
+    for p in paths:
+        with open(p) as f:
+            rows = json.load(f)
+        if not rows or any("interaction" not in r for r in rows):
+            print(f"{p}: no INTERACTION rows to choose by", file=sys.stderr)
+            return 1
+        tables.append(rows)
     best = [choose(t) for t in tables]
-    default = min(range(2), key=lambda i: rank(best[i]))
-    other = 1 - default
-    radius, steps = best[default]["radius"], best[default]["mean_shift_steps"]
-    same = [r for r in tables[other] if r["radius"] == radius and r["mean_shift_steps"] == steps]
-    if not same:
-        print(f"{paths[other]} has no row with radius {radius} and {steps} mean-shift steps", file=sys.stderr)
-        return 1
-    print(default, best[default]["top_k"], radius, steps, other, choose(same)["top_k"])
+    default = min(range(len(best)), key=lambda i: rank(best[i]))
+    b = best[default]
+    print(default, b["top_k"], b["radius"], b["mean_shift_steps"])
     return 0
 
 

@@ -1,11 +1,14 @@
 #!/usr/bin/env python3
-"""Regenerates docs/results.md (and its figures in docs/img/): the bundled model(s) with the C++
-and the torch backend, their ensemble, and the constant-velocity and lane-following baselines,
-on the validation split of gohome_training.datasets.splits (never seen in training).
+"""Regenerates docs/results.md (and its figures in docs/img/): the bundled model per INTERACTION
+location on the whole-file validation split of gohome_training.datasets.splits (never seen in
+training), next to the previous model, constant velocity and lane following; the old EP0 rows
+(with the torch backend too), CommonRoad, Argoverse 2 zero-shot, where the error comes from
+(training files against validation files) and the learning curve.
 
     source scripts/env.sh
     python scripts/make_results.py [--models models/gohome_interaction.safetensors ...]
-        [--runs models/runs/...] [--stride 10] [--out docs/results.md]
+        [--previous models/previous/gohome_interaction_ep0.safetensors]
+        [--runs models/runs/interaction10] [--stride 50] [--windows 1500] [--out docs/results.md]
 """
 from __future__ import annotations
 
@@ -18,8 +21,9 @@ from typing import Dict, List, Sequence
 import numpy as np
 
 from gohome_training.datasets.samples import WindowSpec, enumerate_samples
-from gohome_training.datasets.splits import (COMMONROAD_VAL_EVERY, EP0_TRAIN_END, EP0_VAL_START,
-                                             commonroad_files, data_root, load_split)
+from gohome_training.datasets.splits import (COMMONROAD_VAL_EVERY, EP0_VAL_START, commonroad_files,
+                                             data_root, interaction_files, load_ep0_validation,
+                                             load_split)
 from gohome_training.evaluate import COLUMNS, evaluate
 from gohome_training.metrics.displacement import MISS_THRESHOLD_M as MISS_THRESHOLD
 from gohome_training.predict import BaselineBackend, CppBackend, TorchBackend
@@ -69,30 +73,34 @@ def table(rows: List[tuple]) -> str:
 
 
 def plot_curves(run_dirs: Sequence[Path], out: Path) -> bool:
+    """Training loss and validation minFDE6 against windows seen, per run."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
     any_run = False
     for run in run_dirs:
         f = run / "metrics.jsonl"
         if not f.exists():
             continue
         rows = [json.loads(line) for line in f.read_text().splitlines() if line.strip()]
-        ep = [r["epoch"] for r in rows]
-        axes[0].plot(ep, [r["train/loss"] for r in rows], label=f"{run.name} train")
-        axes[0].plot(ep, [r["val/loss"] for r in rows], "--", label=f"{run.name} val")
-        axes[1].plot(ep, [r["train/heatmap"] for r in rows], label=f"{run.name} train")
-        axes[1].plot(ep, [r["val/heatmap"] for r in rows], "--", label=f"{run.name} val")
-        axes[2].plot(ep, [r["val/minFDE6"] for r in rows], label=f"{run.name} val minFDE6")
+        rows = [r for r in rows if "train/samples_seen" in r]
+        if not rows:
+            continue
+        seen = [r["train/samples_seen"] / 1e3 for r in rows]
+        axes[0].plot(seen, [r["train/loss"] for r in rows], "o-", label=f"{run.name} train")
+        if "val/loss" in rows[0]:
+            axes[0].plot(seen, [r["val/loss"] for r in rows], "s--", label=f"{run.name} val")
+        if "val/minFDE6" in rows[0]:
+            axes[1].plot(seen, [r["val/minFDE6"] for r in rows], "o-", label=f"{run.name} val minFDE6")
         any_run = True
     if not any_run:
         plt.close(fig)
         return False
-    for ax, title in zip(axes, ("total loss", "heatmap focal loss", "val minFDE6 (m)")):
+    for ax, title in zip(axes, ("loss (focal + lane + trajectory)", "validation minFDE6 (m)")):
         ax.set_title(title)
-        ax.set_xlabel("epoch of the run")
-        ax.set_yscale("log")   # the first epoch is orders of magnitude above the rest
+        ax.set_xlabel("training windows seen (thousands)")
+        ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -165,22 +173,26 @@ def plot_heatmaps(weights: Path, scenarios, spec: WindowSpec, classes, out: Path
     return True
 
 
-def error_sources(weights: Path, parts: Dict[str, list], spec: WindowSpec, classes) -> List[dict]:
-    """Where the K-mode end-point error comes from, per part of the data (torch model, its own
-    settings): the network's minFDE; the same with the ground-truth lanes forced into the top-k
-    (the lane ranking's share); the sampler on the training target itself, the Gaussian around the
-    ground truth (the floor of pixels and sampler); whether the ground truth lies in the heatmap's
-    support; and the share of the heatmap's mass within the miss threshold of it."""
+def error_sources(weights: Path, parts: Dict[str, object], windows: int) -> List[dict]:
+    """Where the K-mode end-point error comes from, per part (a dataset without raster cells, e.g.
+    the INTERACTION training and validation files from the feature cache), on `windows` of its
+    windows evenly spaced (torch model, its own settings):
+    the network's minFDE; the same with the ground-truth lanes forced into the top-k (the lane
+    ranking's share); the sampler on the training target itself, the Gaussian around the ground
+    truth (the floor of pixels and sampler); whether the ground truth lies in the heatmap's support;
+    and the share of the heatmap's mass within the miss threshold of it."""
     import torch
-    from gohome_training.core import Featurizer
+    from gohome_training import _core
+    from gohome_training.core import to_core_config
     from gohome_training.data import collate
     from gohome_training.export import load_weights
+    from gohome_training.feature_cache import cells_for_top_lanes, evenly_spaced_indices
     from gohome_training.losses.losses import DEFAULT_HEATMAP_SIGMA, gaussian_window
     from gohome_training.modules.gohome import model_end_points, nearest_end_distance
 
     model = load_weights(str(weights)).eval()
     cfg, grid = model.cfg, model.grid
-    featurizer = Featurizer(cfg)
+    fz = _core.Featurizer(to_core_config(cfg))
     centers = grid.centers()
     centers_t = torch.as_tensor(centers, dtype=torch.float32)
     half_pixel = grid.resolution / np.sqrt(2.0)
@@ -189,30 +201,30 @@ def error_sources(weights: Path, parts: Dict[str, list], spec: WindowSpec, class
         return nearest_end_distance(model_end_points(model, heat), gt)
 
     out = []
-    for name, scenarios in parts.items():
+    for name, ds in parts.items():
         rows, vehicles = [], []
-        for sc in scenarios:
-            for s in enumerate_samples(sc, spec, require_future=True, classes=classes):
-                f = featurizer.featurize(s)
-                if not (len(f["lane_piece"]) and f["gt_valid"].all()):
-                    continue
-                batch = collate([f])
-                gt = f["gt_future"][-1].astype(float)
-                with torch.no_grad():
-                    o = model(batch)
-                    forced = model(batch, lane_priority=2.0 * batch["lane_positive"].float())
-                heat = o["heatmap"][0].numpy().astype(float)
-                index, values = gaussian_window(batch["gt_pixel"], grid, DEFAULT_HEATMAP_SIGMA, centers_t)
+        indices = evenly_spaced_indices(len(ds), windows)
+        for b0 in range(0, len(indices), 32):
+            idx = indices[b0:b0 + 32]
+            batch = collate([ds[i] for i in idx])
+            cells = lambda top: cells_for_top_lanes(fz, ds.lane_graph, batch, top)  # noqa: E731
+            with torch.no_grad():
+                o = model(batch, None, cells)
+                forced = model(batch, 2.0 * batch["lane_positive"], cells)
+            for j, i in enumerate(idx):
+                gt = batch["gt_future"][j, -1].numpy().astype(float)
+                heat = o["heatmap"][j].numpy().astype(float)
+                index, values = gaussian_window(batch["gt_pixel"][j:j + 1], grid, DEFAULT_HEATMAP_SIGMA, centers_t)
                 ideal = np.zeros(grid.pixels)
                 ideal[index.numpy()] = values.numpy()
                 d = np.hypot(centers[:, 0] - gt[0], centers[:, 1] - gt[1])
                 support = heat > 0
-                positive = set(np.flatnonzero(f["lane_positive"]).tolist())
-                top = set(int(i) for i in o["top_lanes"][0] if i >= 0)
-                rows.append((min_fde(heat, gt), min_fde(forced["heatmap"][0].numpy().astype(float), gt),
+                positive = set(np.flatnonzero(batch["lane_positive"][j].numpy() > 0).tolist())
+                top = set(int(t) for t in o["top_lanes"][j] if t >= 0)
+                rows.append((min_fde(heat, gt), min_fde(forced["heatmap"][j].numpy().astype(float), gt),
                              min_fde(ideal, gt), bool(support.any() and d[support].min() <= half_pixel),
                              bool(positive & top), float(heat[d <= MISS_THRESHOLD].sum() / max(heat.sum(), 1e-12))))
-                vehicles.append(f"{sc.name}/{s.target_id}")
+                vehicles.append(ds.vehicle_of(i))
         if rows:
             out.append(summarize_error_rows(name, rows, vehicles))
     return out
@@ -261,46 +273,119 @@ def error_table(rows: List[dict], k: int) -> str:
     return "\n".join(out)
 
 
+POOLED = "all locations, pooled"
+LOCATION_COLUMNS = [("minADE", "minADE6", 6), ("minFDE", "minFDE6", 6), ("MR", "MR6 (2 m)", 6),
+                    ("MR_interaction", "MR6 (INTERACTION)", 6), ("minFDE", "minFDE1", 1),
+                    ("brier_minFDE", "brier-minFDE6", 6)]
+
+
+def vehicles_of(preds: Dict) -> int:
+    """Distinct vehicles among the predicted windows: (file stem, track id) of each sample id."""
+    return len({(key[1].split("/")[0], key[2]) for key in preds})
+
+
+def pooled(results: Sequence[dict]) -> dict:
+    """Count-weighted means of several evaluate() results of one dataset (every metric is a mean)."""
+    out: Dict[str, Dict[str, float]] = {}
+    for kname in ("k=1", "k=6"):
+        parts = [r["datasets"]["interaction"][kname] for r in results if "interaction" in r["datasets"]]
+        n = sum(p["count"] for p in parts)
+        out[kname] = {key: (sum(p[key] * p["count"] for p in parts) / n if n else float("nan"))
+                      for key in parts[0] if key != "count"} if parts else {}
+        out[kname]["count"] = n
+    return out
+
+
+def location_table(by_backend: Dict[str, Dict[str, tuple]], locations: Sequence[str]) -> str:
+    names = list(by_backend)
+    out = ["| location | vehicles | windows | backend | " + " | ".join(c[1] for c in LOCATION_COLUMNS) + " |",
+           "|---|---|---|---|" + "---|" * len(LOCATION_COLUMNS)]
+    for loc in list(locations) + [POOLED]:
+        for name in names:
+            if loc not in by_backend[name]:
+                continue
+            metrics, vehicles = by_backend[name][loc]
+            cells = []
+            for key, _, k in LOCATION_COLUMNS:
+                m = metrics.get(f"k={k}", {})
+                cells.append(f"{m[key]:.3f}" if key in m else "-")
+            out.append(f"| {loc} | {vehicles} | {metrics['k=6']['count']} | {name} | " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--models", nargs="+", type=Path,
-                    default=sorted((ROOT / "models").glob("gohome_interaction*.safetensors")))
-    ap.add_argument("--runs", nargs="*", type=Path, default=sorted((ROOT / "models" / "runs").glob("*")),
-                    help="training run dirs (with metrics.jsonl) for the curves; default: models/runs/*")
-    ap.add_argument("--stride", type=int, default=10, help="steps between validation windows")
+    ap.add_argument("--models", nargs="+", type=Path, default=[ROOT / "models" / "gohome_interaction.safetensors"])
+    ap.add_argument("--previous", type=Path, default=ROOT / "models" / "previous" / "gohome_interaction_ep0.safetensors",
+                    help="the model the bundled one replaced, for comparison (skipped when absent)")
+    ap.add_argument("--runs", nargs="*", type=Path, default=[ROOT / "models" / "runs" / "interaction10"],
+                    help="training run dirs (with metrics.jsonl) for the learning curve")
+    ap.add_argument("--stride", type=int, default=50,
+                    help="steps between the validation windows of the location table (50: one every 5 s)")
+    ap.add_argument("--windows", type=int, default=1500,
+                    help="windows of each of the training and validation files for the error breakdown")
+    ap.add_argument("--locations", nargs="+", default=None,
+                    help="INTERACTION locations to report (default: every location with validation files)")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results.md")
-    ap.add_argument("--no-torch", action="store_true", help="skip the torch backend")
+    ap.add_argument("--no-torch", action="store_true", help="skip the torch backend (EP0 rows)")
     args = ap.parse_args()
-    if not args.models:
-        ap.error("no model: pass --models or bundle models/gohome_interaction*.safetensors")
+    missing = [m for m in args.models if not m.exists()]
+    if missing:
+        ap.error(f"no such model: {', '.join(map(str, missing))}")
 
     t0 = time.time()
-    scenarios = load_split("val")
     probe = CppBackend([args.models[0]], [])
     cfg = probe.predictor.config
     spec = WindowSpec(hist_steps=int(cfg.hist_steps), future_steps=int(cfg.future_steps), stride=args.stride)
     classes = list(cfg.classes)
+    future = int(cfg.future_steps)
 
-    rows = []
-    for m in args.models:
-        rows.append((f"GOHOME C++ `{m.name}`", evaluate(predict_all(CppBackend([m], []), scenarios, spec, classes),
-                                                     scenarios, [1, 6], args.stride)))
-    if not args.no_torch:
-        rows.append((f"GOHOME torch `{args.models[0].name}`",
-                     evaluate(predict_all(TorchBackend([args.models[0]], []), scenarios, spec, classes),
-                              scenarios, [1, 6], args.stride)))
+    backends = [(f"GOHOME `{m.name}`", lambda m=m: CppBackend([m], [])) for m in args.models]
     if len(args.models) > 1:
-        w = [1.0] * len(args.models)
-        rows.append((f"ensemble of {len(args.models)} (C++)",
-                     evaluate(predict_all(CppBackend(args.models, w), scenarios, spec, classes),
-                              scenarios, [1, 6], args.stride)))
-    for kind, name in (("cv", "constant velocity"), ("lane", "lane following")):
-        rows.append((name, evaluate(predict_all(BaselineBackend(kind, int(cfg.future_steps)), scenarios, spec,
-                                                classes), scenarios, [1, 6], args.stride)))
+        backends.append((f"ensemble of {len(args.models)}", lambda: CppBackend(args.models, [1.0] * len(args.models))))
+    if args.previous and args.previous.exists():
+        backends.append((f"previous model `{args.previous.name}`", lambda: CppBackend([args.previous], [])))
+    backends += [("constant velocity", lambda: BaselineBackend("cv", future)),
+                 ("lane following", lambda: BaselineBackend("lane", future))]
+
+    # Per INTERACTION location, its validation files.
+    root = data_root()
+    val_files = interaction_files(root, "val", args.locations)
+    locations = sorted({f.path.parent.name for f in val_files})
+    only = f",locations={'+'.join(locations)}"
+    by_backend: Dict[str, Dict[str, tuple]] = {name: {} for name, _ in backends}
+    for loc in locations:
+        scenarios = load_split("val", parts=("interaction",), locations=[loc])
+        for name, make in backends:
+            preds = predict_all(make(), scenarios, spec, classes)
+            by_backend[name][loc] = (evaluate(preds, scenarios, [1, 6], args.stride), vehicles_of(preds))
+        print(f"{loc} done ({time.time() - t0:.0f} s)", flush=True)
+    for name in by_backend:
+        results = [by_backend[name][loc][0] for loc in locations]
+        by_backend[name] = {loc: (by_backend[name][loc][0]["datasets"]["interaction"], by_backend[name][loc][1])
+                            for loc in locations}
+        by_backend[name][POOLED] = (pooled(results), sum(by_backend[name][loc][1] for loc in locations))
+
+    # CommonRoad validation files, and the old EP0 validation scene (the last 36 s of the EP0
+    # sample, every 1 s, as in the earlier results), with the torch backend as well.
+    rows_cr, rows_ep0 = [], []
+    cr = load_split("val", parts=("commonroad",))
+    cr_spec = WindowSpec(hist_steps=spec.hist_steps, future_steps=future, stride=args.stride)
+    for name, make in backends:
+        rows_cr.append((name, evaluate(predict_all(make(), cr, cr_spec, classes), cr, [1, 6], args.stride)))
+    ep0 = load_ep0_validation(root)
+    ep0_spec = WindowSpec(hist_steps=spec.hist_steps, future_steps=future, stride=10)
+    ep0_backends = list(backends)
+    if not args.no_torch:
+        ep0_backends.insert(1, (f"GOHOME torch `{args.models[0].name}`", lambda: TorchBackend([args.models[0]], [])))
+    for name, make in ep0_backends:
+        rows_ep0.append((name, evaluate(predict_all(make(), ep0, ep0_spec, classes), ep0, [1, 6], 10)))
+    print(f"CommonRoad and EP0 done ({time.time() - t0:.0f} s)", flush=True)
 
     # A city no training data comes from (Argoverse 2, Austin): the scenarios with a future.
-    av2_dirs = sorted(p for p in (data_root() / "av2").glob("*") if p.is_dir())
+    av2_dirs = sorted(p for p in (root / "av2").glob("*") if p.is_dir())
     av2_rows, av2_parts, av2_count, av2_lane_distance = [], [], 0, {}
+    av2_spec = WindowSpec(hist_steps=spec.hist_steps, future_steps=future, stride=10)
     if av2_dirs:
         from gohome_training import _core
         from gohome_training.datasets.registry import load
@@ -309,67 +394,77 @@ def main() -> int:
         av2, _ = load("av2", av2_dirs)
         # Every vehicle with a full history and future, not only AV2's focal and scored tracks.
         av2 = [replace(sc, target_ids=[]) for sc in av2]
-        motion, lane_distance = classify_by_motion(av2, spec, classes, cfg, parked_speed)
+        motion, lane_distance = classify_by_motion(av2, av2_spec, classes, cfg, parked_speed)
         for key, part in motion.items():
             av2_lane_distance.setdefault(part, []).append(lane_distance[key])
-        backends = [(f"GOHOME C++ `{m.name}`", CppBackend([m], [])) for m in args.models]
-        if len(args.models) > 1:
-            backends.append((f"ensemble of {len(args.models)} (C++)", CppBackend(args.models, [1.0] * len(args.models))))
-        backends += [(name, BaselineBackend(kind, int(cfg.future_steps)))
-                     for kind, name in (("cv", "constant velocity"), ("lane", "lane following"))]
-        for name, backend in backends:
-            preds = predict_all(backend, av2, spec, classes)
+        for name, make in backends:
+            preds = predict_all(make(), av2, av2_spec, classes)
             av2_count = max(av2_count, len(preds))
             if preds:
-                av2_rows.append((name, evaluate(preds, av2, [1, 6], args.stride)))
+                av2_rows.append((name, evaluate(preds, av2, [1, 6], 10)))
                 for part in ("moving", "stationary"):
                     sub = {k: v for k, v in preds.items() if motion.get(k) == part}
                     if sub:
-                        av2_parts.append((f"{name}, {part}", evaluate(sub, av2, [1, 6], args.stride)))
+                        av2_parts.append((f"{name}, {part}", evaluate(sub, av2, [1, 6], 10)))
 
-    # Training and validation part of the INTERACTION recording, with the same model and settings.
-    ep0_parts = {f"EP0 training part (t <= {EP0_TRAIN_END:g} s)": load_split("train", parts=("interaction",)),
-                 f"EP0 validation part (t >= {EP0_VAL_START:g} s)": [sc for sc in scenarios
-                                                                   if sc.dataset == "interaction"]}
-    sources = error_sources(args.models[0], ep0_parts, spec, classes)
-
+    from gohome_training.feature_cache import cached_split
+    from gohome_training.export import load_weights
+    mcfg = load_weights(str(args.models[0])).cfg
+    sources = error_sources(args.models[0], {
+        "training files": cached_split("splits:train,parts=interaction" + only, mcfg),
+        "validation files": cached_split("splits:val,parts=interaction" + only, mcfg)}, args.windows)
+    print(f"error sources done ({time.time() - t0:.0f} s)", flush=True)
     img = args.out.parent / "img"
     curves = plot_curves(args.runs, img / "training_curves.png")
-    heat = plot_heatmaps(args.models[0], scenarios, spec, classes, img / "heatmaps_val.png")
-    train_cr, val_cr = commonroad_files(data_root())
+    heat = plot_heatmaps(args.models[0], load_split("val", parts=("interaction",), locations=locations[:4]),
+                         spec, classes, img / "heatmaps_val.png")
+    _, val_cr = commonroad_files(root)
+    k = int(cfg.num_modes)
     text = [
         "# Results on the validation split",
         "",
         "Regenerated by `python scripts/make_results.py` (after `source scripts/env.sh`). "
         f"Took {time.time() - t0:.0f} s on this machine.",
         "",
-        "Validation split (`gohome_training/datasets/splits.py`, never used for training):",
-        f"- INTERACTION DR_USA_Intersection_EP0, recording `vehicle_tracks_000.csv`, t >= {EP0_VAL_START} s "
-        f"(training uses t <= {EP0_TRAIN_END} s);",
+        "Validation split (`gohome_training/datasets/splits.py`, whole recording files, never used for "
+        "training; the files are listed in docs/data.md):",
+        f"- INTERACTION: {len(val_files)} recordings, at least one of each of the {len(locations)} locations;",
         f"- CommonRoad NGSIM, every {COMMONROAD_VAL_EVERY}th file: " + ", ".join(f.stem for f in val_cr) + ".",
         "",
-        f"Windows: 1 s history + 3 s future at 10 Hz, one every {args.stride} steps, targets of the model's "
-        f"classes ({', '.join(classes)}). Metrics: docs/metrics.md (minADE over modes; ADE@minFDE as "
-        "Argoverse; MR at 2 m; INTERACTION's MR).",
+        f"Windows: 1 s history + 3 s future at 10 Hz, one every {args.stride} steps of each validation "
+        f"file, targets of the model's classes ({', '.join(classes)}). Metrics: docs/metrics.md (minADE "
+        "and minFDE over the modes; MR at 2 m; INTERACTION's MR; brier-minFDE as Argoverse). Vehicles: "
+        "distinct tracks among the windows. The pooled row weights each location by its windows.",
         "",
-        table(rows),
+        f"## INTERACTION, per location (K = {k})",
+        "",
+        location_table(by_backend, locations),
+        "",
+        "## CommonRoad NGSIM (validation files)",
+        "",
+        table(rows_cr),
+        "",
+        f"## The earlier validation scene: EP0 sample, t >= {EP0_VAL_START:g} s",
+        "",
+        "The rows the results of the earlier models were given on (windows every 1 s), kept for "
+        "continuity. This scene lies in the validation file `DR_USA_Intersection_EP0/"
+        "vehicle_tracks_000.csv`. The torch row runs the same weights through the torch model.",
+        "",
+        table(rows_ep0),
         "",
     ]
     if len(sources) == 2:
         tr, va = sources
         text += [f"## Where the error comes from (INTERACTION, `{args.models[0].name}`, torch)", "",
-                 f"Windows every {args.stride} steps of both parts of the EP0 recording, the model's "
-                 f"own settings (top_k {int(cfg.top_k)}, radius {float(cfg.sampler_radius):g} m, "
-                 f"{int(cfg.sampler_mean_shift_steps)} mean-shift steps). "
-                 "Misses: end-point error above "
-                 f"{MISS_THRESHOLD:g} m. The training target is the Gaussian of the focal loss "
-                 "(docs/architecture.md, Training). The 95 % intervals resample whole vehicles "
-                 "(2000 bootstrap draws): they show how far a number on so few vehicles can move by "
-                 "chance. The validation part is the same set of windows as the INTERACTION rows of "
-                 "the first table.", "",
-                 error_table(sources, int(cfg.num_modes)), "",
-                 f"- Training against validation part: minFDE{int(cfg.num_modes)} {tr['minFDE']:.2f} m "
-                 f"against {va['minFDE']:.2f} m. " + (
+                 f"{args.windows} windows, evenly spaced, of the training files and of the validation "
+                 f"files, at the model's own settings (top_k {int(cfg.top_k)}, radius "
+                 f"{float(cfg.sampler_radius):g} m, {int(cfg.sampler_mean_shift_steps)} mean-shift steps). "
+                 f"Misses: end-point error above {MISS_THRESHOLD:g} m. The training target is the Gaussian "
+                 "of the focal loss (docs/architecture.md, Training). The 95 % intervals resample whole "
+                 "vehicles (2000 bootstrap draws).", "",
+                 error_table(sources, k), "",
+                 f"- Training against validation files: minFDE{k} {tr['minFDE']:.2f} m against "
+                 f"{va['minFDE']:.2f} m. " + (
                      "The model does no better on windows it was trained on: the gap to the target "
                      "is not overfitting." if tr["minFDE"] > 0.9 * va["minFDE"] else
                      f"The training windows are {100 * (1 - tr['minFDE'] / va['minFDE']):.0f} % better: "
@@ -377,40 +472,34 @@ def main() -> int:
                  f"- Lane ranking: a lane holding the ground truth is in the top-k in "
                  f"{100 * va['recall']:.0f} % of the validation windows; forcing those lanes in gives "
                  f"{va['forced']:.3f} m (against {va['minFDE']:.3f} m).",
-                 f"- Support, pixels and sampler: the ground truth lies in the heatmap's support (within "
-                 f"half a pixel diagonal of a support pixel's centre) in {100 * va['in_support']:.0f} % of "
-                 f"the validation windows, and the sampler run on the training target itself gets "
-                 f"{va['ideal']:.3f} m.",
+                 f"- Support, pixels and sampler: the ground truth lies in the heatmap's support in "
+                 f"{100 * va['in_support']:.0f} % of the validation windows, and the sampler run on the "
+                 f"training target itself gets {va['ideal']:.3f} m.",
                  f"- Spread: median {va['median']:.2f} m, the misses make {100 * va['share_over']:.0f} % "
                  f"of the sum, and on average {100 * va['mass']:.0f} % of the heatmap's mass lies "
-                 f"within {MISS_THRESHOLD:g} m of the ground truth. What this points to: "
-                 "models/MODEL_CARD.md, Limits.", ""]
+                 f"within {MISS_THRESHOLD:g} m of the ground truth.", ""]
     if av2_rows:
-        text += ["## A city never seen in training: Argoverse 2", "",
+        text += ["## A city never seen in training: Argoverse 2 (zero-shot)", "",
                  f"The AV2 scenarios with a ground-truth future in `../shared/data/av2` "
                  f"({', '.join(p.name[:8] for p in av2_dirs)}; test-split scenarios without a future "
                  f"are skipped), {av2_count} targets: every vehicle with a full 1 s history and 3 s "
-                 "future at the scenario's current time (4.9 s), scored on the model's horizon (AV2's own task is 5 s + 6 s). Far too few "
-                 "targets for a conclusion; it shows the model runs on a new map format and city.", "",
+                 "future at the scenario's current time (4.9 s), scored on the model's horizon. Far too "
+                 "few targets for a conclusion; it shows the model runs on a new map format and city.", "",
                  table(av2_rows), "",
                  f"The same targets split by their speed at the current time (stationary: below "
                  f"`parked_speed`, {parked_speed:g} m/s). Distance from the target to the nearest "
-                 "resampled lane point at the current time (as the Predictor measures it), median "
-                 "(min to max): " + "; ".join(
+                 "resampled lane point at the current time, median (min to max): " + "; ".join(
                      f"{part} {np.median(d):.2f} m ({np.min(d):.2f} to {np.max(d):.2f}, n={len(d)})"
                      for part, d in sorted(av2_lane_distance.items())) + ". "
-                 f"The lane rasters reach {float(cfg.raster_width) / 2:g} m to each side of a "
-                 "centreline (raster_width), and they hold all of the heatmap's support: the network "
-                 "can only put the end points of a car parked at the kerb beyond that on a lane. The "
-                 "C++ Predictor therefore gives a stationary target beyond that reach the physics "
+                 "The C++ Predictor gives a stationary target beyond the lane rasters' reach the physics "
                  "fallback, which keeps it in place (`config/predictor.yaml`, `PredictOptions`).", "",
                  table(av2_parts), ""]
     if curves:
-        text += ["## Training curves", "",
-                 "Per run, log scale. Each fine-tuning run (finetune_s*) starts from the end of "
-                 "stage1 (docs/training.md); the validation minFDE6 here is on the first "
-                 "300 validation windows at the training default settings, so it is noisier than the "
-                 "tables above.", "", "![training curves](img/training_curves.png)", ""]
+        text += ["## Learning curve", "",
+                 "Training loss (mean over each epoch of 50000 windows) and validation minFDE6 (2000 "
+                 "validation windows evenly spaced over the validation files, all datasets, at the "
+                 "training default settings: top_k 20, radius 1.8 m, no mean-shift steps) against the "
+                 "training windows seen.", "", "![learning curve](img/training_curves.png)", ""]
     if heat:
         text += ["## Heatmap examples (validation)", "",
                  "Log-scale heatmap, history (cyan), ground truth (green), the K trajectories (white, "

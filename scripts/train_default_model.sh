@@ -1,105 +1,119 @@
 #!/usr/bin/env bash
-# Trains the bundled models from scratch on CPU and regenerates docs/tuning.md and docs/results.md
-# (2 cores: about 3 h 20 min on a busy machine, about 2 h 30 min on a quiet one; models/MODEL_CARD.md):
-#   stage 1: 6 epochs on windows every 1 s (stride 10), learning rate 1e-3 halved 4 times;
-#   stage 2: two fine-tunes of stage 1 (seeds 0 and 1, in parallel, one core each) on every 0.1 s
-#            window plus its mirrored copy, 16000 random windows per epoch, 6 epochs;
-#   stage 3: each stage-2 model trained on for 5 more epochs at half the learning rate;
-#   then, per model, top_k, sampler_radius and sampler_mean_shift_steps chosen on the validation split
-#   (scripts/tune_sampler.py, scripts/choose_settings.py). The model with the better choice becomes
-#   the default (models/gohome_interaction.safetensors), the other the second ensemble member.
-#   scripts/train_default_model.sh [OUT_DIR]
-# Interrupted (a session's end, a reboot)? The same command with the same OUT_DIR resumes it: each
-# stage continues from its last epoch, with the weights an uninterrupted run would reach.
-# GOHOME_TRAIN_DEVICE=cuda (train.device, docs/training.md "On a GPU") trains every stage on the GPU;
-# the default is cpu, the path the model card's times were measured on.
-# GOHOME_RECIPE_SMOKE=1 runs every stage, choice and output of the recipe at toy scale (2 steps a
-# stage, windows every 20 s, a small tuning grid) and writes the models and docs under
-# OUT_DIR/install instead of the repository: the test of this script
-# (training/tests/test_recipe_smoke.py), a few minutes.
+# Trains the bundled default model (training/configs/interaction10.yaml: all 10 INTERACTION
+# locations plus the CommonRoad and ScenarioNet training files) and, once the run is complete,
+# chooses its sampler settings on validation and regenerates docs/tuning.md and docs/results.md.
+#
+#   scripts/train_default_model.sh [--budget 150m] [OUT_DIR]
+#
+# OUT_DIR (default: models/runs, in the repository) gets interaction10/, whose
+# checkpoint_last.pt (weights, Adam state, position in the run; about 5 MB, overwritten in place)
+# and metrics.jsonl are all a resume needs: commit them, and the same command goes on from there on
+# any machine. Epoch checkpoints and TensorBoard logs beside them are not tracked.
+# --budget (minutes, or with a unit: 150m, 2h): wall-clock time for this call. Training stops
+# cleanly when it is spent (checkpoint written) and the script exits with status 75; run it again
+# to go on, to the result an uninterrupted run gets. A checkpoint is written every 5 minutes too.
+# The feature cache (about 7.5 GB, 2 minutes on 2 cores) goes to $GOHOME_CACHE_DIR
+# (default ~/.cache/gohome/features) and is rebuilt where the data or the features change.
+# GOHOME_TRAIN_PROCS (default 2): training processes (torchrun, gloo), one core each.
+# GOHOME_TRAIN_DEVICE=cuda trains in one process on a GPU (docs/training.md, "On a GPU").
+# GOHOME_RECIPE_SMOKE=1 runs the whole script at toy scale (a few steps, a small tuning grid)
+# and writes the model and docs under OUT_DIR/install instead of the repository: the test of
+# this script (training/tests/test_recipe_smoke.py).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+usage() { sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; }
+budget=""
+out=""
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --budget) [ $# -ge 2 ] || { echo "train_default_model.sh: --budget needs a value" >&2; exit 2; }
+              budget="$2"; shift 2 ;;
+    --budget=*) budget="${1#--budget=}"; shift ;;
+    -h|--help) usage; exit 0 ;;
+    -*) echo "train_default_model.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
+    *) [ -z "$out" ] || { echo "train_default_model.sh: one OUT_DIR only" >&2; exit 2; }
+       out="$1"; shift ;;
+  esac
+done
+budget_minutes=""
+if [ -n "$budget" ]; then
+  case "$budget" in
+    *h) n="${budget%h}"; mult=60 ;;
+    *m) n="${budget%m}"; mult=1 ;;
+    *) n="$budget"; mult=1 ;;
+  esac
+  [[ "$n" =~ ^[0-9]+([.][0-9]+)?$ ]] || { echo "train_default_model.sh: --budget $budget is not minutes (150m, 2h)" >&2; exit 2; }
+  budget_minutes="$(python3 -c "print(float('$n') * $mult)")"
+fi
+start_s=$(date +%s)
 # shellcheck disable=SC1091
 source "$root/scripts/env.sh"
-out="${1:-$root/runs}"
+out="${out:-$root/models/runs}"
 mkdir -p "$out" && out="$(cd "$out" && pwd)"  # absolute: the script changes directory
 cd "$root/training"
-# Waits for every background job and fails if one did (a plain `wait` returns 0).
-wait_all() {
-  local pid rc=0
-  for pid in $(jobs -p); do wait "$pid" || rc=$?; done
-  return "$rc"
-}
-# resume=auto: run the same command again after an interruption and every stage goes on from its
-# last epoch checkpoint (to the weights an uninterrupted run gets); finished stages are skipped.
-common=(data=splits:train val_data=splits:val eval.max_samples=300 train.progress=false
-        "train.device=${GOHOME_TRAIN_DEVICE:-cpu}" resume=auto)
-smoke=()       # appended to every training command: later keys win
+cache="${GOHOME_CACHE_DIR:-$HOME/.cache/gohome/features}"
+export GOHOME_CACHE_DIR="$cache"  # tune_sampler.py and make_results.py read the same cache
+procs="${GOHOME_TRAIN_PROCS:-2}"
+device="${GOHOME_TRAIN_DEVICE:-cpu}"
+run_dir="$out/interaction10"
+config=(--config configs/interaction10.yaml "samples.cache_dir=$cache" "train.device=$device"
+        train.progress=false resume=auto)
 tune_args=()
 results_args=()
 dest="$root"   # where models/ and docs/ are written
 if [ "${GOHOME_RECIPE_SMOKE:-0}" = 1 ]; then
-  smoke=(samples.stride=200 train.max_steps=2 train.batch_size=8 eval.max_samples=20)
-  tune_args=(--stride 200 --top-k 12 16 --radius 1.4 1.8 --mean-shift-steps 0 3)
-  results_args=(--stride 200)
+  config+=(train.epochs=2 train.samples_per_epoch=32 train.batch_size=8 'train.lr_milestones=[1]'
+           eval.windows=16 eval.max_samples=16 'data=splits:train,locations=DR_USA_Roundabout_EP'
+           'val_data=splits:val,locations=DR_USA_Roundabout_EP')
+  tune_args=(--data splits:val,locations=DR_USA_Roundabout_EP --windows 24 --top-k 12 16 --radius 1.4 1.8 --mean-shift-steps 0 3)
+  results_args=(--windows 24 --stride 300 --locations DR_USA_Roundabout_EP --no-torch)
   dest="$out/install"
   mkdir -p "$dest/models" "$dest/docs"
 fi
+remaining() {  # minutes of the budget left, or nothing without a budget
+  [ -n "$budget_minutes" ] || return 0
+  python3 -c "print(max(0.0, $budget_minutes - ($(date +%s) - $start_s) / 60.0))"
+}
 
-gohome-train "${common[@]}" samples.stride=10 train.epochs=6 'train.lr_milestones=[2,3,4,5]' \
-  seed=0 out_dir="$out/stage1" "${smoke[@]}"
+gohome-cache "${config[@]}" --workers "$(nproc)"
 
-for seed in 0 1; do
-  gohome-train "${common[@]}" samples.stride=1 samples.mirror=true train.samples_per_epoch=16000 \
-    train.epochs=6 train.lr=5.0e-4 'train.lr_milestones=[2,4]' seed=$seed \
-    init_from="$out/stage1/checkpoint_last.pt" out_dir="$out/finetune_s$seed" "${smoke[@]}" \
-    > "$out/finetune_s$seed.log" 2>&1 &
-done
-wait_all
+left="$(remaining)"
+budget_arg=()
+[ -z "$left" ] || budget_arg=("train.budget_minutes=$left")
+if [ "$device" != cpu ] || [ "$procs" = 1 ]; then
+  train=(gohome-train)
+else
+  train=(torchrun --standalone --nproc_per_node "$procs" -m gohome_training.train)
+fi
+rc=0
+"${train[@]}" "${config[@]}" out_dir="$run_dir" "${budget_arg[@]}" || rc=$?
+if [ "$rc" = 75 ]; then
+  echo "train_default_model.sh: the budget is spent; $run_dir/checkpoint_last.pt holds the run so far." \
+       "Run the same command again to go on." >&2
+  exit 75
+fi
+[ "$rc" = 0 ] || exit "$rc"
 
-for seed in 0 1; do
-  gohome-train "${common[@]}" samples.stride=1 samples.mirror=true train.samples_per_epoch=16000 \
-    train.epochs=5 train.lr=2.5e-4 'train.lr_milestones=[2,4]' seed=$((seed + 10)) \
-    init_from="$out/finetune_s$seed/checkpoint_last.pt" out_dir="$out/stage3_s$seed" "${smoke[@]}" \
-    > "$out/stage3_s$seed.log" 2>&1 &
-done
-wait_all
-
-for seed in 0 1; do
-  gohome-export --checkpoint "$out/stage3_s$seed/checkpoint_last.pt" --out "$out/s${seed}_untuned.safetensors"
-  python "$root/scripts/tune_sampler.py" --models "$out/s${seed}_untuned.safetensors" --miss 2.0 1.4 1.8 2.2 2.6 \
-    "${tune_args[@]}" --out "$out/tuning_s$seed.md" --json "$out/tuning_s$seed.json" > "$out/tune_s$seed.log" 2>&1 &
-done
-wait_all
-# Per model: the lowest INTERACTION minFDE6 among the settings with MR6 <= 5 % (the project's
-# targets; all settings if none reaches it). The default is the model whose choice is better by the
-# same rule; the other keeps the default's radius and steps, as an ensemble shares one sampler.
-# (A plain assignment, not `read < <(...)`, so that set -e stops the script when the choice fails.)
-choice="$(python "$root/scripts/choose_settings.py" "$out/tuning_s0.json" "$out/tuning_s1.json")"
-read -r DEFAULT TOP_K RADIUS STEPS OTHER OTHER_TOP_K <<< "$choice"
-echo "default: seed $DEFAULT (top_k=$TOP_K sampler_radius=$RADIUS sampler_mean_shift_steps=$STEPS); seed $OTHER: top_k=$OTHER_TOP_K"
+# The run is complete: sampler settings on validation, the default model, its docs.
+untuned="$out/interaction10_untuned.safetensors"
+gohome-export --checkpoint "$run_dir/checkpoint_last.pt" --out "$untuned"
+python "$root/scripts/tune_sampler.py" --models "$untuned" --miss 2.0 1.4 1.8 2.2 2.6 \
+  "${tune_args[@]}" --out "$out/tuning.md" --json "$out/tuning.json" > "$out/tune.log" 2>&1
+# The lowest validation minFDE6 among the settings with MR6 <= 4 % (the project's target; all
+# settings if none reaches it). A plain assignment, so that set -e stops the script when it fails.
+choice="$(python "$root/scripts/choose_settings.py" "$out/tuning.json")"
+read -r _ TOP_K RADIUS STEPS <<< "$choice"
+echo "default model: top_k=$TOP_K sampler_radius=$RADIUS sampler_mean_shift_steps=$STEPS"
 default_model="$dest/models/gohome_interaction.safetensors"
-other_model="$dest/models/gohome_interaction_seed$OTHER.safetensors"
-rm -f "$dest"/models/gohome_interaction_seed*.safetensors  # the previous second member
-gohome-export --checkpoint "$out/stage3_s$DEFAULT/checkpoint_last.pt" \
+gohome-export --checkpoint "$run_dir/checkpoint_last.pt" \
   --set "top_k=$TOP_K" "sampler_radius=$RADIUS" "sampler_mean_shift_steps=$STEPS" --out "$default_model"
-gohome-export --checkpoint "$out/stage3_s$OTHER/checkpoint_last.pt" \
-  --set "top_k=$OTHER_TOP_K" "sampler_radius=$RADIUS" "sampler_mean_shift_steps=$STEPS" --out "$other_model"
 {
   echo "# Sampler settings on the validation split"
   echo
-  echo "Default model (gohome_interaction.safetensors): seed $DEFAULT, top_k $TOP_K, radius $RADIUS m, $STEPS mean-shift steps."
-  echo "Second ensemble member (gohome_interaction_seed$OTHER.safetensors): top_k $OTHER_TOP_K, radius $RADIUS m, $STEPS mean-shift steps."
+  echo "Default model (gohome_interaction.safetensors): top_k $TOP_K, radius $RADIUS m, $STEPS mean-shift steps."
   echo "Chosen by scripts/choose_settings.py."
-  for seed in "$DEFAULT" "$OTHER"; do
-    echo
-    sed "s/^# Sampler settings on the validation split/## Seed $seed/" "$out/tuning_s$seed.md"
-  done
+  echo
+  sed "s/^# Sampler settings on the validation split/## The grid/" "$out/tuning.md"
 } > "$dest/docs/tuning.md"
-runs=(stage1 finetune_s0 finetune_s1 stage3_s0 stage3_s1)
-for run in "${runs[@]}"; do
-  mkdir -p "$dest/models/runs/$run"
-  cp "$out/$run/metrics.jsonl" "$dest/models/runs/$run/metrics.jsonl"
-done
-python "$root/scripts/make_results.py" --models "$default_model" "$other_model" \
-  --runs "${runs[@]/#/$dest/models/runs/}" --out "$dest/docs/results.md" "${results_args[@]}"
+python "$root/scripts/make_results.py" --models "$default_model" --runs "$run_dir" \
+  --out "$dest/docs/results.md" "${results_args[@]}"

@@ -6,7 +6,10 @@ triple, per dataset.
     source scripts/env.sh
     python scripts/tune_sampler.py --models models/gohome_interaction.safetensors \
         [--top-k 12 16 20 24] [--radius 0.8 1.0 1.2 1.4 1.8 2.2] [--mean-shift-steps 0 1 2 3 4]
-        [--stride 10] [--miss 2.0 [1.4 2.2 ...]] [--out docs/tuning.md] [--json tuning.json]
+        [--windows 4000] [--miss 2.0 [1.4 2.2 ...]] [--out docs/tuning.md] [--json tuning.json]
+
+The validation windows (every 1 s) come from the feature cache ($GOHOME_CACHE_DIR, default
+~/.cache/gohome/features; built where missing); --windows of them, evenly spaced, are scored.
 
 Several --models: heatmaps averaged with equal weights (the ensemble), as the C++ Predictor does.
 Only end points are scored (the trajectory completion does not depend on these settings).
@@ -23,11 +26,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from gohome_training.core import Featurizer
-from gohome_training.data import collate
-from gohome_training.datasets.samples import WindowSpec, enumerate_samples
-from gohome_training.datasets.splits import load_split
 from gohome_training.export import load_weights, with_settings
+from gohome_training.feature_cache import batched_heatmaps, cached_split, evenly_spaced_indices
 from gohome_training.modules.gohome import greedy_sample, nearest_end_distance
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -41,7 +41,10 @@ def main() -> int:
     ap.add_argument("--radius", nargs="+", type=float, default=[0.8, 1.0, 1.2, 1.4, 1.8, 2.2])
     ap.add_argument("--mean-shift-steps", nargs="+", type=int, default=[0, 1, 2, 3, 4],
                     help="sampler_mean_shift_steps values (0: the disk centres of HOME)")
-    ap.add_argument("--stride", type=int, default=10, help="steps between validation windows")
+    ap.add_argument("--data", default="splits:val",
+                    help="the validation source (a file source; default the whole validation split)")
+    ap.add_argument("--windows", type=int, default=4000,
+                    help="validation windows scored, evenly spaced over the split's files")
     ap.add_argument("--miss", type=float, nargs="+", default=[2.0],
                     help="miss thresholds (m): the first is the MR the settings are chosen by, the "
                          "others are extra INTERACTION columns")
@@ -53,34 +56,28 @@ def main() -> int:
     base = [load_weights(str(m)).eval() for m in args.models]
     cfg = base[0].cfg
     k_modes = int(cfg["num_modes"])
-    featurizer = Featurizer(cfg)
-    spec = WindowSpec(hist_steps=int(cfg["hist_steps"]), future_steps=int(cfg["future_steps"]),
-                      stride=args.stride)
-    items = []
-    for sc in load_split("val"):
-        for s in enumerate_samples(sc, spec, require_future=True, classes=list(cfg["classes"])):
-            f = featurizer.featurize(s)
-            if len(f["lane_piece"]) and f["gt_valid"].all():
-                items.append((sc.dataset, f))
-    print(f"{len(items)} validation windows")
+    if not args.data.startswith("splits:val"):
+        ap.error("--data must be the validation split (splits:val[,...]): settings are never tuned on training data")
+    val = cached_split(args.data, cfg)
+    indices = evenly_spaced_indices(len(val), args.windows)
+    groups = {i: val.group_of(i).split("/")[0] for i in indices}
+    print(f"{len(indices)} of {len(val)} validation windows")
 
     results = {}   # (top_k, radius, steps) -> dataset -> [fde...]
     t0 = time.time()
     for top_k in args.top_k:
         models = [with_settings(m, {"top_k": top_k}).eval() for m in base]
-        for ds, f in items:
-            batch = collate([f])
-            with torch.no_grad():
-                heat = sum(m(batch)["heatmap"][0].numpy() for m in models) / len(models)
-            gt = f["gt_future"][-1].astype(float)
-            for r in args.radius:
-                for steps in args.mean_shift_steps:
-                    ends = greedy_sample(heat, models[0].grid, k_modes, r, steps)
-                    fde = nearest_end_distance(ends, gt)
-                    results.setdefault((top_k, r, steps), {}).setdefault(ds, []).append(fde)
-        print(f"top_k {top_k} done ({time.time() - t0:.0f} s)")
+        for idx, heat, batch in batched_heatmaps(models, val, indices):
+            for j, i in enumerate(idx):
+                gt = batch["gt_future"][j, -1].numpy().astype(float)
+                for r in args.radius:
+                    for steps in args.mean_shift_steps:
+                        ends = greedy_sample(heat[j], models[0].grid, k_modes, r, steps)
+                        fde = nearest_end_distance(ends, gt)
+                        results.setdefault((top_k, r, steps), {}).setdefault(groups[i], []).append(fde)
+        print(f"top_k {top_k} done ({time.time() - t0:.0f} s)", flush=True)
 
-    datasets = sorted({ds for ds, _ in items})
+    datasets = sorted(set(groups.values()))
     rows = []
     for (top_k, r, steps), by_ds in sorted(results.items()):
         row = dict(top_k=top_k, radius=r, mean_shift_steps=steps)
@@ -94,7 +91,7 @@ def main() -> int:
     focus = "interaction" if "interaction" in datasets else datasets[0]
     lines = [f"# Sampler settings on the validation split\n",
              f"Generated by `scripts/tune_sampler.py` for {names} (K={k_modes}, miss at {args.miss[0]:g} m, "
-             f"windows every {args.stride} steps). End points only.\n",
+             f"{len(indices)} validation windows, evenly spaced). End points only.\n",
              "| top_k | radius (m) | mean-shift steps | " + " | ".join(f"{ds} minFDE{k_modes} | {ds} MR{k_modes}" for ds in datasets) +
              "".join(f" | {focus} MR{k_modes} at {t:g} m" for t in extra) + " |",
              "|---|---|---|" + "---|---|" * len(datasets) + "---|" * len(extra)]

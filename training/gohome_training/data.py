@@ -207,6 +207,10 @@ class SampleDataset(torch.utils.data.Dataset):
     def sample_id(self, i: int) -> str:
         return self.samples[i].sample_id
 
+    def vehicle_of(self, i: int) -> str:
+        s = self.samples[i]
+        return f"{s.scenario.dataset}/{s.scenario.name}/{s.target_id}"
+
     def __len__(self) -> int:
         return len(self.samples)
 

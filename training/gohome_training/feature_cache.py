@@ -344,6 +344,18 @@ class CachedDataset(torch.utils.data.Dataset):
     def source_of(self, i: int) -> str:
         return self.shards[self.locate(int(i))[0]].meta["source"]
 
+    def vehicle_of(self, i: int) -> str:
+        """The window's vehicle: source file and track id (windows of one vehicle are correlated)."""
+        si, li = self.locate(int(i))
+        return f"{self.shards[si].meta['source']}/{int(self.shards[si].arrays['target_id'][li])}"
+
+    def group_of(self, i: int) -> str:
+        """The window's dataset, and for INTERACTION its location: `interaction/DR_USA_Roundabout_FT`."""
+        meta = self.shards[self.locate(int(i))[0]].meta
+        if meta["fmt"] == "interaction":
+            return f"interaction/{Path(meta['source']).parent.name}"
+        return meta["fmt"]
+
     def lane_graph(self, g: int):
         """The core LaneGraph of global graph index g (built on first use, then kept)."""
         graph = self._graphs.get(g)
@@ -387,6 +399,47 @@ def cells_for_top_lanes(featurizer: "_core.Featurizer", graph_of, batch: Mapping
         geom_out[i, :n] = geom
         pixel_out[i, :n] = pixel
     return torch.from_numpy(geom_out), torch.from_numpy(pixel_out)
+
+
+def batched_heatmaps(models, dataset, indices: Sequence[int], batch_size: int = 32):
+    """Yields (indices, heatmaps (B, H*W) float32 numpy averaged over models, cpu batch) for
+    windows of a dataset without raster cells (CachedDataset, SampleDataset(with_cells=False)),
+    each model with the cells of its own top lanes (models may differ in top_k only)."""
+    from .data import collate
+    fz = _core.Featurizer(to_core_config(models[0].cfg))
+    for a in range(0, len(indices), batch_size):
+        idx = list(indices[a:a + batch_size])
+        batch = collate([dataset[i] for i in idx])
+        heat = None
+        with torch.no_grad():
+            for m in models:
+                out = m(batch, None, lambda top: cells_for_top_lanes(fz, dataset.lane_graph, batch, top))
+                h = out["heatmap"].numpy()
+                heat = h if heat is None else heat + h
+        yield idx, heat / len(models), batch
+
+
+def evenly_spaced_indices(n_total: int, n: Optional[int]) -> List[int]:
+    """At most n indices of range(n_total), evenly spaced (every file keeps its share)."""
+    if n is None or int(n) >= n_total:
+        return list(range(n_total))
+    return np.unique(np.linspace(0, n_total - 1, int(n)).round().astype(np.int64)).tolist()
+
+
+def cached_split(spec: str, cfg: Mapping, cache_dir=None, stride: int = 10, workers: int = 1) -> "CachedDataset":
+    """A file source (e.g. splits:val) as a CachedDataset; the cache is $GOHOME_CACHE_DIR or
+    ~/.cache/gohome/features unless given, and is built where missing."""
+    from .data import source_files
+    files = source_files(spec)
+    if files is None:
+        raise ValueError(f"{spec} is not a file source")
+    root = cache_dir or default_cache_dir()
+    return CachedDataset(FeatureCache(root, cfg, stride).ensure(files, workers=workers), cfg)
+
+
+def default_cache_dir() -> Path:
+    env = os.environ.get("GOHOME_CACHE_DIR")
+    return Path(env) if env else Path.home() / ".cache" / "gohome" / "features"
 
 
 # ---- command line ----------------------------------------------------------------------------

@@ -259,10 +259,10 @@ def _dataset(spec: str, mcfg: Mapping, samples_cfg: Mapping, mirror: bool, progr
 
 def evenly_spaced(dataset, n: Optional[int]):
     """At most n windows of dataset, evenly spaced over it (every file keeps its share)."""
+    from .feature_cache import evenly_spaced_indices
     if n is None or int(n) >= len(dataset):
         return dataset
-    idx = np.linspace(0, len(dataset) - 1, int(n)).round().astype(np.int64)
-    return torch.utils.data.Subset(dataset, np.unique(idx).tolist())
+    return torch.utils.data.Subset(dataset, evenly_spaced_indices(len(dataset), n))
 
 
 def build_datasets(cfg: Mapping, mcfg: Mapping, progress: bool):

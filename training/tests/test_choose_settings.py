@@ -14,9 +14,9 @@ def row(top_k, radius, fde, mr, steps=0):
             "commonroad": {"minFDE": 0.0, "MR": 0.0}}
 
 
-def run(tmp_path, capsys, a, b):
+def run(tmp_path, capsys, *tables):
     paths = []
-    for name, rows in (("a", a), ("b", b)):
+    for name, rows in zip("abc", tables):
         p = tmp_path / f"{name}.json"
         p.write_text(json.dumps(rows))
         paths.append(str(p))
@@ -24,30 +24,27 @@ def run(tmp_path, capsys, a, b):
     return rc, capsys.readouterr().out.split()
 
 
-def test_lowest_fde_within_the_miss_rate_target_picks_the_default(tmp_path, capsys):
-    a = [row(12, 1.8, 1.10, 0.061), row(16, 1.8, 1.16, 0.068), row(12, 1.2, 1.19, 0.12)]  # none <= 5 %
-    b = [row(12, 1.8, 1.13, 0.054), row(16, 1.8, 1.131, 0.034), row(12, 1.2, 1.05, 0.054)]
+def test_lowest_fde_within_the_miss_rate_target(tmp_path, capsys):
+    rows = [row(12, 1.8, 1.10, 0.035), row(16, 1.8, 1.05, 0.041), row(12, 1.2, 1.07, 0.04, steps=3)]
+    rc, out = run(tmp_path, capsys, rows)
+    # 16 / 1.8 has the lowest minFDE but misses 4.1 % > 4 %: the next best within 4 % wins.
+    assert rc == 0 and out == ["0", "12", "1.2", "3"]
+
+
+def test_no_row_within_the_target_takes_the_lowest_fde(tmp_path, capsys):
+    rows = [row(12, 1.8, 1.10, 0.06), row(16, 1.4, 1.05, 0.09)]
+    rc, out = run(tmp_path, capsys, rows)
+    assert rc == 0 and out == ["0", "16", "1.4", "0"]
+
+
+def test_the_model_whose_choice_is_better_is_the_default(tmp_path, capsys):
+    a = [row(12, 1.8, 1.00, 0.06)]               # lower minFDE, but outside the MR target
+    b = [row(16, 1.4, 1.10, 0.03)]
     rc, out = run(tmp_path, capsys, a, b)
-    # b reaches MR <= 5 % (16 / 1.8) and a does not: b is the default even though a's pick has a
-    # lower minFDE; a keeps b's radius and takes its lowest minFDE there (no row meets the MR).
-    assert rc == 0 and out == ["1", "16", "1.8", "0", "0", "12"]
+    assert rc == 0 and out == ["1", "16", "1.4", "0"]
 
 
-def test_other_model_keeps_the_default_radius(tmp_path, capsys):
-    a = [row(12, 1.4, 1.00, 0.04), row(12, 1.8, 1.20, 0.03)]
-    b = [row(12, 1.4, 0.90, 0.04), row(16, 1.8, 1.10, 0.02), row(20, 1.4, 0.95, 0.01)]
-    rc, out = run(tmp_path, capsys, a, b)
-    assert rc == 0 and out == ["1", "12", "1.4", "0", "0", "12"]
-    rc, _ = run(tmp_path, capsys, [row(12, 1.8, 1.0, 0.01)], [row(12, 1.4, 1.1, 0.01)])
-    assert rc == 1  # the other model was never scored at the default's radius
-
-
-def test_other_model_keeps_the_default_mean_shift_steps(tmp_path, capsys):
-    a = [row(12, 1.8, 1.10, 0.03, steps=0), row(16, 1.8, 1.05, 0.04, steps=2), row(20, 1.8, 0.99, 0.04, steps=4)]
-    b = [row(12, 1.8, 1.08, 0.04, steps=0), row(16, 1.8, 1.00, 0.05, steps=2), row(12, 1.8, 0.98, 0.06, steps=4)]
-    rc, out = run(tmp_path, capsys, a, b)
-    # a's best is 4 steps (0.99); b's best within 5 % is 2 steps (1.00; 4 steps misses 6 %): a is
-    # the default, and b takes its best top_k among its 4-step rows (none within 5 %: all of them).
-    assert rc == 0 and out == ["0", "20", "1.8", "4", "1", "12"]
-    rc, _ = run(tmp_path, capsys, [row(12, 1.8, 1.0, 0.01, steps=2)], [row(12, 1.8, 1.1, 0.01, steps=0)])
-    assert rc == 1  # the other model was never scored with the default's steps
+def test_a_table_without_interaction_rows_is_refused(tmp_path, capsys):
+    bad = [{"top_k": 12, "radius": 1.8, "mean_shift_steps": 0, "commonroad": {"minFDE": 1.0, "MR": 0.0}}]
+    rc, _ = run(tmp_path, capsys, bad)
+    assert rc == 1

@@ -46,7 +46,7 @@ def test_interval_is_a_point_when_every_vehicle_has_the_same_errors():
 
 
 def test_error_sources_on_synthetic_scenes(tmp_path, small_cfg, synthetic_scenarios):
-    from gohome_training.datasets.samples import WindowSpec
+    from gohome_training.data import SampleDataset, enumerate_samples
     from gohome_training.export import export_weights
     from gohome_training.modules.gohome import GOHOME
     import torch
@@ -54,10 +54,10 @@ def test_error_sources_on_synthetic_scenes(tmp_path, small_cfg, synthetic_scenar
     torch.manual_seed(0)
     weights = tmp_path / "small.safetensors"
     export_weights(GOHOME(small_cfg), str(weights))
-    spec = WindowSpec(hist_steps=int(small_cfg["hist_steps"]), future_steps=int(small_cfg["future_steps"]),
-                      stride=10)
-    rows = make_results.error_sources(weights, {"synthetic": synthetic_scenarios}, spec, ["vehicle"])
-    assert len(rows) == 1 and rows[0]["count"] > 0
+    ds = SampleDataset(enumerate_samples(synthetic_scenarios, small_cfg, stride=10), small_cfg,
+                       with_cells=False).prepare()
+    rows = make_results.error_sources(weights, {"synthetic": ds}, 40)
+    assert len(rows) == 1 and rows[0]["count"] == min(40, len(ds))
     r = rows[0]
     # On the Gaussian target the sampler's first pick is the ground truth's pixel, so the error is at
     # most the distance from a point in a pixel to its centre.
@@ -73,3 +73,20 @@ def test_nearest_end_distance():
     assert nearest_end_distance(ends, (0.0, 0.0)) == pytest.approx(1.0)
     assert nearest_end_distance(ends, np.array([3.0, 1.0])) == pytest.approx(3.0)
     assert nearest_end_distance([], (0.0, 0.0)) == math.inf
+
+
+def test_pooled_rows_weight_each_location_by_its_windows():
+    def result(n, fde, mr):
+        return {"datasets": {"interaction": {"k=1": {"count": n, "minFDE": fde + 1, "MR": mr},
+                                             "k=6": {"count": n, "minFDE": fde, "MR": mr}}}}
+    p = make_results.pooled([result(10, 1.0, 0.0), result(30, 2.0, 0.2)])
+    assert p["k=6"]["count"] == 40
+    assert p["k=6"]["minFDE"] == pytest.approx((10 * 1.0 + 30 * 2.0) / 40)
+    assert p["k=1"]["minFDE"] == pytest.approx((10 * 2.0 + 30 * 3.0) / 40)
+    assert p["k=6"]["MR"] == pytest.approx(0.15)
+
+
+def test_vehicles_are_counted_per_file_and_track():
+    preds = {("interaction", "vehicle_tracks_000/5/100", 5): 0, ("interaction", "vehicle_tracks_000/5/110", 5): 0,
+             ("interaction", "vehicle_tracks_001/5/100", 5): 0}
+    assert make_results.vehicles_of(preds) == 2

@@ -1,7 +1,8 @@
-"""scripts/train_default_model.sh at toy scale (GOHOME_RECIPE_SMOKE=1): every stage, the tuning,
-the choice, the export and the docs run end to end, into a temporary directory, and the bundled
-files in the repository stay untouched; run again after an interruption, it finishes with the
-same files. About 3 minutes on 2 cores."""
+"""scripts/train_default_model.sh at toy scale (GOHOME_RECIPE_SMOKE=1, one INTERACTION location):
+the feature cache, the budgeted training in 2 processes, the tuning, the choice, the export and the
+docs, into a temporary directory; the bundled files in the repository stay untouched. A run cut
+by its budget exits 75 and the same command finishes it, with the weights of an uninterrupted run.
+A few minutes on 2 cores."""
 import hashlib
 import json
 import os
@@ -26,72 +27,60 @@ def sha(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
+def recipe(out: Path, env, *args):
+    return subprocess.run(["bash", str(SCRIPT), *args, str(out)], env=env, capture_output=True,
+                          text=True, timeout=1500)
+
+
 def test_recipe_runs_end_to_end_at_toy_scale(tmp_path):
-    need("interaction/recorded_trackfiles/DR_USA_Intersection_EP0/vehicle_tracks_000.csv")
+    need("interaction/recorded_trackfiles/DR_USA_Roundabout_EP")
     need("commonroad/ngsim")
     before = {p: sha(p) for p in BUNDLED if p.exists()}
+    env = dict(os.environ, GOHOME_RECIPE_SMOKE="1", GOHOME_CACHE_DIR=str(tmp_path / "cache"))
+
+    # A budget of 0 minutes: one step, a checkpoint, exit 75; then the same command without a
+    # budget finishes the run.
     out = tmp_path / "runs"
-    env = dict(os.environ, GOHOME_RECIPE_SMOKE="1")
-    run = subprocess.run(["bash", str(SCRIPT), str(out)], env=env, capture_output=True, text=True,
-                         timeout=1200)
-    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    first = recipe(out, env, "--budget", "0")
+    assert first.returncode == 75, first.stdout[-3000:] + first.stderr[-3000:]
+    assert "Run the same command again to go on" in first.stderr
+    ckpt = torch.load(out / "interaction10" / "checkpoint_last.pt", map_location="cpu", weights_only=False)
+    assert ckpt["global_step"] == 1
+    assert not list((out / "install" / "models").glob("*.safetensors"))
+    done = recipe(out, env)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     assert {p: sha(p) for p in before} == before, "the smoke run wrote into the repository"
 
-    # The choice the script installed is the one choose_settings.py makes from the tuning tables.
-    choice = subprocess.run([sys.executable, str(ROOT / "scripts" / "choose_settings.py"),
-                             str(out / "tuning_s0.json"), str(out / "tuning_s1.json")],
+    # Uninterrupted, into another folder: the same final weights.
+    whole = tmp_path / "whole"
+    again = recipe(whole, env)
+    assert again.returncode == 0, again.stdout[-3000:] + again.stderr[-3000:]
+    a = torch.load(out / "interaction10" / "checkpoint_last.pt", map_location="cpu", weights_only=False)
+    b = torch.load(whole / "interaction10" / "checkpoint_last.pt", map_location="cpu", weights_only=False)
+    assert a["global_step"] == b["global_step"] == 4  # 2 epochs of 32 windows, batch 8, 2 processes
+    for name, value in b["model"].items():
+        np.testing.assert_array_equal(a["model"][name].numpy(), value.numpy(), err_msg=name)
+
+    # The choice the script installed is the one choose_settings.py makes from the tuning table.
+    choice = subprocess.run([sys.executable, str(ROOT / "scripts" / "choose_settings.py"), str(out / "tuning.json")],
                             capture_output=True, text=True, check=True).stdout.split()
-    default, top_k, radius, steps, other, other_top_k = choice
-    install = out / "install"
-    models = install / "models"
+    _, top_k, radius, steps = choice
+    models = out / "install" / "models"
     default_file = models / "gohome_interaction.safetensors"
-    other_file = models / f"gohome_interaction_seed{other}.safetensors"
-    assert sorted(p.name for p in models.glob("*.safetensors")) == sorted([default_file.name, other_file.name])
-    for path, seed, k in ((default_file, default, top_k), (other_file, other, other_top_k)):
-        cfg = _core.WeightsFile.load(str(path)).config  # the C++ reader accepts the file
-        assert (cfg.top_k, cfg.sampler_radius, cfg.sampler_mean_shift_steps) == (int(k), float(radius), int(steps))
-        # The weights are those of that seed's stage-3 checkpoint.
-        state = torch.load(out / f"stage3_s{seed}" / "checkpoint_last.pt", map_location="cpu",
-                           weights_only=False)["model"]
-        tensors = load_file(str(path))
-        assert set(tensors) == set(state)
-        for name, value in state.items():
-            np.testing.assert_array_equal(tensors[name], value.numpy(), err_msg=name)
-
-    tuning = (install / "docs" / "tuning.md").read_text()
-    assert (f"Default model (gohome_interaction.safetensors): seed {default}, top_k {top_k}, "
-            f"radius {radius} m, {steps} mean-shift steps.") in tuning
-    rows = json.loads((out / f"tuning_s{default}.json").read_text())
+    assert [p.name for p in models.glob("*.safetensors")] == [default_file.name]
+    cfg = _core.WeightsFile.load(str(default_file)).config  # the C++ reader accepts the file
+    assert (cfg.top_k, cfg.sampler_radius, cfg.sampler_mean_shift_steps) == (int(top_k), float(radius), int(steps))
+    tensors = load_file(str(default_file))
+    assert set(tensors) == set(a["model"])
+    for name, value in a["model"].items():
+        np.testing.assert_array_equal(tensors[name], value.numpy(), err_msg=name)
+    rows = json.loads((out / "tuning.json").read_text())
     assert {r["mean_shift_steps"] for r in rows} == {0, 3}  # the smoke grid reached tune_sampler
-    results = (install / "docs" / "results.md").read_text()
-    assert "GOHOME C++ `gohome_interaction.safetensors`" in results and "ensemble of 2" in results
-    assert (install / "docs" / "img" / "training_curves.png").stat().st_size > 0
-    for run_name in ("stage1", "finetune_s0", "finetune_s1", "stage3_s0", "stage3_s1"):
-        lines = (models / "runs" / run_name / "metrics.jsonl").read_text().splitlines()
-        assert lines and json.loads(lines[-1])["global_step"] == 2  # train.max_steps of the smoke
-
-    # Interrupted before stage 3 of seed 0 finished: the same command again trains only that stage
-    # (the others resume as complete) and installs byte-identical models.
-    installed = {p.name: sha(p) for p in models.glob("*.safetensors")}
-    first_state = torch.load(out / "stage3_s0" / "checkpoint_last.pt", map_location="cpu",
-                             weights_only=False)["model"]
-    first_tuning = [json.loads((out / f"tuning_s{s}.json").read_text()) for s in (0, 1)]
-    for f in (out / "stage3_s0").glob("checkpoint_*.pt"):
-        f.unlink()
-    rerun = subprocess.run(["bash", str(SCRIPT), str(out)], env=env, capture_output=True, text=True,
-                           timeout=1200)
-    assert rerun.returncode == 0, rerun.stdout[-3000:] + rerun.stderr[-3000:]
-    # Stage 1 logs to the script's stderr, the parallel stages to their own files.
-    logs = {"stage1": rerun.stderr}
-    logs.update({name: (out / f"{name}.log").read_text()
-                 for name in ("finetune_s0", "finetune_s1", "stage3_s0", "stage3_s1")})
-    skipped = {name for name, text in logs.items() if "nothing to do" in text}
-    assert skipped == {"stage1", "finetune_s0", "finetune_s1", "stage3_s1"}, logs["stage3_s0"][-2000:]
-    state = torch.load(out / "stage3_s0" / "checkpoint_last.pt", map_location="cpu",
-                       weights_only=False)["model"]
-    for name, value in first_state.items():
-        np.testing.assert_array_equal(state[name].numpy(), value.numpy(), err_msg=name)
-    assert [json.loads((out / f"tuning_s{s}.json").read_text()) for s in (0, 1)] == first_tuning
-    assert {p.name: sha(p) for p in models.glob("*.safetensors")} == installed
-    lines = (models / "runs" / "stage3_s0" / "metrics.jsonl").read_text().splitlines()
-    assert len(lines) == 1  # trained anew, not appended to the first run's record
+    tuning = (out / "install" / "docs" / "tuning.md").read_text()
+    assert f"top_k {top_k}, radius {radius} m, {steps} mean-shift steps" in tuning
+    results = (out / "install" / "docs" / "results.md").read_text()
+    assert "| DR_USA_Roundabout_EP |" in results and "all locations, pooled" in results
+    assert "constant velocity" in results and "previous model" in results
+    assert (out / "install" / "docs" / "img" / "training_curves.png").stat().st_size > 0
+    lines = (out / "interaction10" / "metrics.jsonl").read_text().splitlines()
+    assert [json.loads(l)["epoch"] for l in lines] == [1, 2]  # one record per epoch, over 2 calls
