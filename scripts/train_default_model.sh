@@ -85,14 +85,22 @@ if [ "$device" != cpu ] || [ "$procs" = 1 ]; then
 else
   train=(torchrun --standalone --nproc_per_node "$procs" -m gohome_training.train)
 fi
+# Whether the run is complete is read from its summary.json (torchrun reports a rank's exit status
+# 75, budget spent, as 1), removed first so that a crash cannot pass for a finished run.
+rm -f "$run_dir/summary.json"
 rc=0
 "${train[@]}" "${config[@]}" out_dir="$run_dir" "${budget_arg[@]}" || rc=$?
-if [ "$rc" = 75 ]; then
+complete="$(python3 -c "import json, sys; print(json.load(open(sys.argv[1]))['complete'])" \
+            "$run_dir/summary.json" 2>/dev/null || echo missing)"
+if [ "$complete" = False ]; then
   echo "train_default_model.sh: the budget is spent; $run_dir/checkpoint_last.pt holds the run so far." \
        "Run the same command again to go on." >&2
   exit 75
 fi
-[ "$rc" = 0 ] || exit "$rc"
+if [ "$rc" != 0 ] || [ "$complete" != True ]; then
+  echo "train_default_model.sh: training failed (exit status $rc)" >&2
+  exit "$(( rc == 0 ? 1 : rc ))"
+fi
 
 # The run is complete: sampler settings on validation, the default model, its docs.
 untuned="$out/interaction10_untuned.safetensors"

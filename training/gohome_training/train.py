@@ -391,6 +391,14 @@ def _save_atomic(obj, path: Path) -> None:
     os.replace(tmp, path)
 
 
+def _write_summary(out_dir: Path, summary: Mapping, rank: int) -> None:
+    """summary.json: the run's state for scripts (complete: false when the budget stopped it)."""
+    if rank == 0:
+        tmp = out_dir / "summary.json.tmp"
+        tmp.write_text(json.dumps({k: v for k, v in summary.items() if not k.startswith("step_")}, indent=1))
+        os.replace(tmp, out_dir / "summary.json")
+
+
 class _Clock:
     """When to write a mid-epoch checkpoint and when the budget is spent; rank 0 decides and the
     other ranks follow, so that all stop at the same step."""
@@ -432,9 +440,15 @@ def run(cfg: Mapping, datasets=None) -> dict:
         # Nothing left to train: a resumable recipe re-enters finished stages at no cost.
         print(f"gohome-train: {out_dir} already holds the whole run (epoch {_resume_point(resume_ckpt)[0]}, "
               f"step {int(resume_ckpt['global_step'])}); nothing to do", file=sys.stderr)
-        return dict(rank=rank, world=world, device=str(device), global_step=int(resume_ckpt["global_step"]),
-                    step_losses=[], step_components=[], history=_read_history(out_dir, _resume_point(resume_ckpt)[0]),
-                    checkpoint=str(out_dir / "checkpoint_last.pt"), train_samples=None, complete=True)
+        summary = dict(rank=rank, world=world, device=str(device), global_step=int(resume_ckpt["global_step"]),
+                       step_losses=[], step_components=[],
+                       history=_read_history(out_dir, _resume_point(resume_ckpt)[0]),
+                       checkpoint=str(out_dir / "checkpoint_last.pt"), train_samples=None,
+                       samples_seen=int(resume_ckpt.get("samples_seen", 0)), complete=True)
+        _write_summary(out_dir, summary, rank)
+        if world > 1:
+            dist.destroy_process_group()
+        return summary
     train_ds, val_ds = datasets if datasets is not None else build_datasets(cfg, mcfg, progress)
     if len(train_ds) == 0:
         raise RuntimeError(f"no training samples (dropped: {getattr(train_ds, 'dropped', {})})")
@@ -601,9 +615,7 @@ def run(cfg: Mapping, datasets=None) -> dict:
     summary = dict(rank=rank, world=world, device=str(device), global_step=global_step, step_losses=step_losses,
                    step_components=step_components, history=history, checkpoint=str(out_dir / "checkpoint_last.pt"),
                    train_samples=len(train_ds), samples_seen=samples_seen, complete=complete)
-    if rank == 0:
-        with open(out_dir / "summary.json", "w") as f:
-            json.dump({k: v for k, v in summary.items() if not k.startswith("step_")}, f, indent=1)
+    _write_summary(out_dir, summary, rank)
     if world > 1:
         dist.destroy_process_group()
     return summary
