@@ -1,8 +1,10 @@
 """Training throughput (samples/s) of the ways this project can train, on the same windows.
 
-    python bench/train_throughput.py [--steps 30] [--locations DR_USA_Roundabout_SR] [--only NAME ...]
+    python bench/train_throughput.py [--steps 30] [--locations L1 L2 | --all] [--only NAME ...]
 
-Variants (batch 32, default model config, INTERACTION training files of --locations):
+Variants (batch 32, default model config, the INTERACTION training files of --locations, or with
+--all the whole training split, INTERACTION, CommonRoad and ScenarioNet, as the bundled model
+trains on it):
   before       the path before the feature cache: windows featurized into memory, the raster
                cells of every lane computed per item (DataLoader worker) and collated
   cache        feature cache (memory-mapped), cells of the top-k lanes only, 1 process, 1 thread
@@ -36,8 +38,12 @@ def cpu_name() -> str:
     return f"{model}, {os.cpu_count()} cores, {isa}"
 
 
+def data_spec(args) -> str:
+    return "splits:train" if args.all else f"splits:train,parts=interaction,locations={'+'.join(args.locations)}"
+
+
 def common(args, out_dir, cache_dir):
-    return [f"data=splits:train,parts=interaction,locations={'+'.join(args.locations)}", "val_data=null",
+    return [f"data={data_spec(args)}", "val_data=null",
             f"samples.cache_dir={cache_dir}", "train.batch_size=32", "train.progress=false",
             "train.checkpoint_minutes=0", f"out_dir={out_dir}", "train.epochs=1",
             f"train.max_steps={args.steps + 3}"]
@@ -64,7 +70,8 @@ def before_variant(args, workdir):
     from gohome_training.train import load_config, run
     torch.set_num_threads(1)
     mcfg = model_config({})
-    scs = load_split("train", parts=("interaction",), locations=args.locations)
+    scs = (load_split("train") if args.all else
+           load_split("train", parts=("interaction",), locations=args.locations))
     samples = enumerate_samples(scs, mcfg, stride=10)
     rng = __import__("numpy").random.default_rng(0)
     samples = [samples[i] for i in rng.choice(len(samples), size=min(len(samples), 32 * (args.steps + 3) * 2),
@@ -91,10 +98,11 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--steps", type=int, default=30)
     ap.add_argument("--locations", nargs="+", default=["DR_USA_Roundabout_SR"])
+    ap.add_argument("--all", action="store_true", help="the whole training split (overrides --locations)")
     ap.add_argument("--only", nargs="*", default=None)
     ap.add_argument("--cache-dir", default=None, help="feature cache (default: a temporary folder)")
     args = ap.parse_args()
-    print(f"machine: {cpu_name()}")
+    print(f"machine: {cpu_name()}; data: {data_spec(args)}")
     with tempfile.TemporaryDirectory() as tmp:
         workdir = Path(tmp)
         cache = Path(args.cache_dir) if args.cache_dir else workdir / "cache"

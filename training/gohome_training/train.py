@@ -436,6 +436,10 @@ def run(cfg: Mapping, datasets=None) -> dict:
     clock = _Clock(tcfg, world)
 
     resume_ckpt = _load_resume(cfg, out_dir)
+    if resume_ckpt is not None and int(resume_ckpt.get("world", world)) != world:
+        raise ValueError(f"resume: {out_dir} was trained by {resume_ckpt['world']} process(es), this run has "
+                         f"{world}; the window order and the batch per step depend on it, so resume it "
+                         "with as many (torchrun --nproc_per_node), or use another out_dir")
     if resume_ckpt is not None and _run_complete(resume_ckpt, tcfg):
         # Nothing left to train: a resumable recipe re-enters finished stages at no cost.
         print(f"gohome-train: {out_dir} already holds the whole run (epoch {_resume_point(resume_ckpt)[0]}, "
@@ -518,7 +522,7 @@ def run(cfg: Mapping, datasets=None) -> dict:
         rng = dict(torch=torch.get_rng_state(), numpy=np.random.get_state(), python=random.getstate())
         ckpt = dict(model=model.state_dict(), optimizer=optimizer.state_dict(),
                     scheduler=scheduler.state_dict(), epoch=epoch, next_epoch=next_epoch,
-                    next_skip=next_skip, global_step=global_step, samples_seen=samples_seen,
+                    next_skip=next_skip, global_step=global_step, samples_seen=samples_seen, world=world,
                     partial_epoch=dict(sums=sums, steps=n_steps, seconds=epoch_seconds) if next_skip else None,
                     model_config=mcfg, config=dict(cfg), rng=rng)
         if tag:
@@ -527,7 +531,7 @@ def run(cfg: Mapping, datasets=None) -> dict:
 
     max_steps = tcfg.get("max_steps")
     step_times = os.environ.get("GOHOME_STEP_TIMES") == "1" and rank == 0
-    release_every = 200  # steps between dropping the feature cache's mapped pages (RSS)
+    release_every = 50  # steps between dropping the feature cache's mapped pages (RSS)
     step_losses: List[float] = []
     step_components: List[Dict[str, float]] = []
     epochs = int(tcfg["epochs"])

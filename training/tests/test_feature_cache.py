@@ -247,3 +247,20 @@ def test_budgeted_run_resumed_after_every_step_matches_an_uninterrupted_one(tree
     assert all(torch.equal(a[k], b[k]) for k in a)
     hist = [l for l in (tmp_path / "pieces" / "metrics.jsonl").read_text().splitlines() if l]
     assert len(hist) == 2
+
+
+def test_resume_with_another_number_of_processes_is_refused(tree, tmp_path):
+    cfg = load_config(None, [f"data=interaction:inputs={tree}/interaction/recorded_trackfiles,"
+                             f"map={tree}/interaction/maps", "val_data=null", f"out_dir={tmp_path / 'run'}",
+                             f"samples.cache_dir={tmp_path / 'cache'}", "train.batch_size=8",
+                             "train.num_workers=0", "train.progress=false", "train.budget_minutes=0",
+                             "resume=auto"])
+    cfg["model"] = dict(SMALL_MODEL)
+    assert not run(cfg)["complete"]
+    path = tmp_path / "run" / "checkpoint_last.pt"
+    ckpt = torch.load(path, weights_only=False)
+    assert ckpt["world"] == 1
+    ckpt["world"] = 2
+    torch.save(ckpt, path)
+    with pytest.raises(ValueError, match="trained by 2 process"):
+        run(cfg)
