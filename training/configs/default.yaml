@@ -11,8 +11,9 @@ model: {}
 
 samples:
   stride: 10            # steps between two t_now of one target
-  cache_dir: null       # on-disk feature cache of file sources (feature_cache.py); null: featurize
-                        # into memory at every start (fine for small sources only)
+  cache_dir: null       # on-disk feature cache of file sources (feature_cache.py); null:
+                        # $GOHOME_CACHE_DIR, else ~/.cache/gohome/features. Synthetic sources are
+                        # featurized into memory.
   cache_workers: null   # processes that build cache shards (null: one per CPU)
   mirror: false         # also train on every training scenario mirrored across y = 0
                         # (datasets/augment.py; validation is never mirrored)

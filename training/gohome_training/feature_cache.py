@@ -254,7 +254,7 @@ class FeatureCache:
     """The shards of a list of source files under `root`, built where missing."""
 
     def __init__(self, root, cfg: Mapping, stride: int):
-        self.root = Path(root)
+        self.root = Path(root).expanduser()
         self.cfg = dict(cfg)
         self.stride = int(stride)
 
@@ -444,7 +444,8 @@ def default_cache_dir() -> Path:
 
 # ---- command line ----------------------------------------------------------------------------
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    """gohome-cache: build (or check) the feature cache of a training config's data."""
+    """gohome-cache: build the feature cache of a training config's data (samples.cache_dir, or
+    $GOHOME_CACHE_DIR, or ~/.cache/gohome/features), where it is missing or stale."""
     from .core import model_config
     from .data import source_files
     from .train import load_config
@@ -455,10 +456,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("overrides", nargs="*", help="key=value, as for gohome-train")
     args = ap.parse_args(argv)
     cfg = load_config(args.config, args.overrides)
-    cache_dir = cfg["samples"].get("cache_dir")
-    if not cache_dir:
-        print("gohome-cache: samples.cache_dir is not set", file=sys.stderr)
-        return 2
+    cache_dir = cfg["samples"].get("cache_dir") or default_cache_dir()
     mcfg = model_config(cfg.get("model"))
     cache = FeatureCache(cache_dir, mcfg, int(cfg["samples"]["stride"]))
     used = []

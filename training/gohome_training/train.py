@@ -6,8 +6,9 @@
 
 Adam, lr halved at the configured epochs; tqdm; a checkpoint per epoch and every
 train.checkpoint_minutes within one; TensorBoard scalars in out_dir/tb and a metrics.jsonl.
-File sources (splits:..., a reader format) train from the on-disk feature cache when
-samples.cache_dir is set (feature_cache.py; gohome-cache builds it ahead).
+File sources (splits:..., a reader format) train from the on-disk feature cache
+(samples.cache_dir, default $GOHOME_CACHE_DIR or ~/.cache/gohome/features; feature_cache.py),
+built where missing; gohome-cache builds it ahead.
 
 resume=auto picks up out_dir/checkpoint_last.pt when it exists: model, optimizer, schedule, the
 position in the epoch and the random state, so the resumed run ends with the weights of an
@@ -238,14 +239,15 @@ def _init_weights(model: GOHOME, path: str, mcfg: Mapping) -> None:
 
 # ---- training --------------------------------------------------------------------------------
 def _dataset(spec: str, mcfg: Mapping, samples_cfg: Mapping, mirror: bool, progress: bool):
-    """A source as a training dataset without raster cells: from the feature cache when
-    samples.cache_dir is set and the source is files, else featurized in memory."""
+    """A source as a training dataset without raster cells: file sources from the feature cache
+    (samples.cache_dir, default $GOHOME_CACHE_DIR or ~/.cache/gohome/features), others
+    featurized in memory."""
     from .data import source_files
+    from .feature_cache import CachedDataset, FeatureCache, default_cache_dir
     stride = int(samples_cfg["stride"])
-    cache_dir = samples_cfg.get("cache_dir")
-    files = source_files(spec, mirror=mirror) if cache_dir else None
+    cache_dir = samples_cfg.get("cache_dir") or default_cache_dir()
+    files = source_files(spec, mirror=mirror)
     if files is not None:
-        from .feature_cache import CachedDataset, FeatureCache
         workers = int(samples_cfg.get("cache_workers") or os.cpu_count() or 1)
         shards = FeatureCache(cache_dir, mcfg, stride).ensure(files, workers=workers, progress=progress)
         return CachedDataset(shards, mcfg)
