@@ -280,8 +280,9 @@ LOCATION_COLUMNS = [("minADE", "minADE6", 6), ("minFDE", "minFDE6", 6), ("MR", "
 
 
 def vehicles_of(preds: Dict) -> int:
-    """Distinct vehicles among the predicted windows: (file stem, track id) of each sample id."""
-    return len({(key[1].split("/")[0], key[2]) for key in preds})
+    """Distinct vehicles among the predicted windows: (recording, track id) of each windowed
+    sample id `<recording>/<track id>/<step>`."""
+    return len({(key[1].rsplit("/", 2)[0], key[2]) for key in preds})
 
 
 def pooled(results: Sequence[dict]) -> dict:

@@ -35,8 +35,8 @@ from .core import Featurizer, to_core_config, to_core_lanelets
 from .datasets.registry import SourceFile, read_source_file
 from .datasets.scene import Lanelet
 
-# Bump when what a shard holds, or how it is computed, changes.
-FEATURE_VERSION = 1
+# Bump when what a shard holds, or how it is computed, changes (2: sample ids name the location).
+FEATURE_VERSION = 2
 
 _SAMPLE_ARRAYS = ("target_hist", "frame", "gt_future", "gt_pixel", "target_id", "t_now",
                   "sample_map", "lane_offsets", "agent_offsets", "rel_offsets")

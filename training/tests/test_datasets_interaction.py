@@ -23,7 +23,7 @@ def test_track_file_fields_and_flagged_velocity(tmp_path):
     rows += ["3,1,100,pedestrian/bicycle,1,1,0.5,0.5,,,"]
     f.write_text("\n".join([HEADER] + rows) + "\n")
     sc, rep = interaction.read_tracks(f)
-    assert sc.name == "vehicle_tracks_007" and sc.dt == 0.1 and sc.current_time is None
+    assert sc.name == f"{tmp_path.name}/vehicle_tracks_007" and sc.dt == 0.1 and sc.current_time is None
     by = {t.id: t for t in sc.tracks}
     np.testing.assert_allclose(by[1].t, [0.1, 0.2, 0.3, 0.4, 0.5])
     np.testing.assert_allclose(by[1].xy[:, 0], [0, 1, 2, 3, 4])
@@ -91,7 +91,8 @@ def test_real_recorded_ep0():
     samples = enumerate_samples(sc)
     print(f"EP0 recorded: {len(samples)} windows of 1 s + 3 s at a 1 s stride")
     assert 600 <= len(samples) <= 720     # README: about 680
-    assert samples[0].sample_id == f"vehicle_tracks_000/{samples[0].target_id}/{round(samples[0].t_now * 10)}"
+    assert samples[0].sample_id == (f"DR_USA_Intersection_EP0/vehicle_tracks_000/{samples[0].target_id}/"
+                                    f"{round(samples[0].t_now * 10)}")
 
 
 def test_real_cases_ep0():

@@ -66,7 +66,7 @@ def test_xz_reads_as_the_plain_csv(tree, tmp_path):
     maps = tree / "interaction/maps"
     (a,), _ = load("interaction", [xz], maps)
     (b,), _ = load("interaction", [plain], maps)
-    assert a.name == b.name == "vehicle_tracks_001"
+    assert a.name == b.name == "SYN_A/vehicle_tracks_001"
     assert len(a.tracks) == len(b.tracks) > 0
     for ta, tb in zip(a.tracks, b.tracks):
         assert ta.id == tb.id and np.array_equal(ta.xy, tb.xy) and np.array_equal(ta.t, tb.t)
@@ -155,7 +155,7 @@ def test_cache_items_equal_the_featurizer_output(tree, tmp_path, cfg, mirror):
             assert ds.sample_id(i) == r.sample_id(j)
             i += 1
     if mirror:
-        assert ds.sample_id(len(ds) - 1).split("/")[0].endswith("~mirror")
+        assert ds.sample_id(len(ds) - 1).split("/")[1].endswith("~mirror")
     # One lane graph per distinct map: the two SYN_A files share theirs (and so do their mirrors).
     assert len(ds._graph_source) == (4 if mirror else 2)
 

@@ -87,6 +87,6 @@ def test_pooled_rows_weight_each_location_by_its_windows():
 
 
 def test_vehicles_are_counted_per_file_and_track():
-    preds = {("interaction", "vehicle_tracks_000/5/100", 5): 0, ("interaction", "vehicle_tracks_000/5/110", 5): 0,
-             ("interaction", "vehicle_tracks_001/5/100", 5): 0}
-    assert make_results.vehicles_of(preds) == 2
+    preds = {("interaction", "L/vehicle_tracks_000/5/100", 5): 0, ("interaction", "L/vehicle_tracks_000/5/110", 5): 0,
+             ("interaction", "L/vehicle_tracks_001/5/100", 5): 0, ("interaction", "M/vehicle_tracks_000/5/100", 5): 0}
+    assert make_results.vehicles_of(preds) == 3

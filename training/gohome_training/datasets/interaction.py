@@ -1,8 +1,9 @@
 """INTERACTION track files -> scene.Scenario.
 
 Two layouts (10 Hz, timestamp_ms = 100 * frame_id):
-- recorded track files `vehicle_tracks_*.csv`: `track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy,
-  psi_rad,length,width`; one Scenario per file, named after the file stem, windowed by samples.py;
+- recorded track files `<LOCATION>/vehicle_tracks_*.csv` (or `.csv.xz`, read as they stream):
+  `track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy,psi_rad,length,width`; one Scenario per
+  file, named `<LOCATION>/<file stem>`, windowed by samples.py;
 - v1.2 case files (`case_id` first, then the same columns, 40 frames per case, 10 of history incl.
   the current frame 10): one Scenario per case, named `<file stem>/<case_id>`, current time at the
   10th frame (1.0 s). Where the file has the challenge's `track_to_predict` column, those tracks
@@ -143,15 +144,25 @@ def velocity_opposes_motion(track: Track, min_speed: float = 1.0) -> bool:
     return float(np.mean(np.sum(d[moving] * v[moving], axis=1) < 0)) > 0.5
 
 
+def recording_name(path) -> str:
+    """The scenario name of a track file: `<location>/<file stem>` for a recorded track file
+    (vehicle_tracks_NNN in its location's folder: every location numbers its files from 000, so
+    the stem alone is not unique), the file stem otherwise."""
+    path = Path(path)
+    if is_recorded_track_file(path):
+        return f"{scenario_name_of(path)}/{file_stem(path)}"
+    return file_stem(path)
+
+
 def read_tracks(path, lanelets: Optional[List[Lanelet]] = None) -> Tuple[Scenario, ReadReport]:
-    """A recorded track file (.csv or .csv.xz): one Scenario named after the file stem."""
+    """A recorded track file (.csv or .csv.xz): one Scenario named by recording_name()."""
     path = Path(path)
     report = ReadReport()
     df = _load(path, [])
     if len(df) == 0:
         raise DatasetError(path, None, "no rows after the header")
     tracks = _tracks(df, path, report)
-    return Scenario("interaction", file_stem(path), list(lanelets or []), tracks, dt=DT), report
+    return Scenario("interaction", recording_name(path), list(lanelets or []), tracks, dt=DT), report
 
 
 def read_cases(path, lanelets: Optional[List[Lanelet]] = None) -> Tuple[List[Scenario], ReadReport]:

@@ -10,8 +10,8 @@ With `require_future` (training, evaluation) a target also needs all `future_ste
 sample_id (docs/predictions.md):
 - fixed current time: the scenario name, i.e. `<csv file stem>/<case_id>` for INTERACTION case
   files and `<scenario_id>` for AV2 (the targets share it and differ by track_id);
-- windowed: `<scenario name>/<track id>/<current step>`, i.e. `<csv file stem>/<track_id>/<frame_id>`
-  for INTERACTION track files (frame_id = timestamp_ms / 100), `<file stem>/<obstacle id>/<time step>`
+- windowed: `<scenario name>/<track id>/<current step>`, i.e. `<location>/<file stem>/<track_id>/<frame_id>`
+  for INTERACTION recorded track files (frame_id = timestamp_ms / 100), `<file stem>/<obstacle id>/<time step>`
   for CommonRoad and `<scenario id>/<track id>/<step>` for ScenarioNet.
 """
 from __future__ import annotations
