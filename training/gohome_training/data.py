@@ -3,7 +3,10 @@
 Sources are named in the training config as `data=<name>[:<argument>]`:
   - `synthetic[:scenes=8,seed=0,layouts=intersection4/curve,agents=10,duration=8]` (built in);
   - a reader format of gohome_training.datasets (interaction, av2, commonroad, scenarionet):
-    `interaction:/path/a.csv;/path/folder` or `interaction:inputs=/path/folder,map=/path/maps`;
+    `interaction:/path/a.csv;/path/folder` or `interaction:inputs=/path/folder,map=/path/maps`,
+    with `locations=A+B` to keep only those INTERACTION locations (folder names);
+  - `splits:train|val|test[,parts=interaction+commonroad][,locations=A+B]`: the project's
+    whole-file splits (datasets/splits.py);
   - any other name: SOURCES (add one with `register_source`), else the module
     `gohome_training.datasets.<name>` with `load_scenarios(argument: str) -> List[Scenario]`.
 """

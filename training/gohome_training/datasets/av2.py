@@ -184,10 +184,3 @@ def read_scenario(path, map_path=None) -> Tuple[Scenario, ReadReport]:
         report.merge(mrep, prefix="map: ")
     return Scenario("av2", str(sids[0]), lanelets, tracks, dt=DT,
                     current_time=round(CURRENT_STEP * DT, 6), target_ids=targets), report
-
-
-def load_scenarios(argument: str):
-    """Training data hook: `data=av2:<path>[+<path>...]` or `data=av2:path=...,map=...`."""
-    from .registry import load_scenarios_arg
-
-    return load_scenarios_arg("av2", argument)

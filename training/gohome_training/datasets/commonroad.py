@@ -200,10 +200,3 @@ def read_file(path) -> Tuple[Scenario, ReadReport]:
     lanelets = _lanelets(root, ctx)
     tracks = _tracks(root, dt, ctx)
     return Scenario("commonroad", path.stem, lanelets, tracks, dt=dt), report
-
-
-def load_scenarios(argument: str):
-    """Training data hook: `data=commonroad:<path>[+<path>...]` or `data=commonroad:path=...,map=...`."""
-    from .registry import load_scenarios_arg
-
-    return load_scenarios_arg("commonroad", argument)

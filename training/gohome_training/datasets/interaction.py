@@ -216,10 +216,3 @@ def read(path, lanelets: Optional[List[Lanelet]] = None) -> Tuple[List[Scenario]
         return read_cases(path, lanelets)
     sc, rep = read_tracks(path, lanelets)
     return [sc], rep
-
-
-def load_scenarios(argument: str):
-    """Training data hook: `data=interaction:<path>[+<path>...]` or `data=interaction:path=...,map=...`."""
-    from .registry import load_scenarios_arg
-
-    return load_scenarios_arg("interaction", argument)

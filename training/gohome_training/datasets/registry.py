@@ -157,27 +157,3 @@ def load(fmt: str, inputs: Sequence, map_path=None,
             report.merge(rep, prefix=f"{f.name}: ")
             scenarios.append(sc)
     return scenarios, report
-
-
-def parse_source_arg(fmt: str, arg: str):
-    """`P1+P2` or `path=P1+P2[,map=...][,locations=A+B]` -> (paths, map_path, locations)."""
-    arg = arg.strip()
-    if "=" in arg:
-        kv = dict(part.split("=", 1) for part in arg.split(",") if part.strip())
-        unknown = set(kv) - {"path", "map", "locations"}
-        if unknown or "path" not in kv:
-            raise ValueError(f"{fmt} source: expected path=...[,map=...][,locations=...], got {arg!r}")
-        locations = [x for x in kv["locations"].split("+") if x] if "locations" in kv else None
-        return [p for p in kv["path"].split("+") if p], kv.get("map"), locations
-    return [p for p in arg.split("+") if p], None, None
-
-
-def load_scenarios_arg(fmt: str, arg: str) -> List[Scenario]:
-    """The training data hook (gohome_training.data.load_source: `data=<format>:<argument>`).
-
-    argument: a path, or `path=P1+P2[,map=FILE_OR_DIR][,locations=L1+L2]`. The read report goes
-    out as one warning."""
-    paths, map_path, locations = parse_source_arg(fmt, arg)
-    scenarios, report = load(fmt, paths, map_path, locations)
-    report.warn(f"{fmt} source {arg}")
-    return scenarios

@@ -181,10 +181,3 @@ def read_pickle(path) -> Tuple[Scenario, ReadReport]:
     lanelets = _lanes(data["map_features"], path, report)
     tracks = _tracks(data["tracks"], path, report, length)
     return Scenario("scenarionet", sid, lanelets, tracks, dt=DT), report
-
-
-def load_scenarios(argument: str):
-    """Training data hook: `data=scenarionet:<path>[+<path>...]` or `data=scenarionet:path=...,map=...`."""
-    from .registry import load_scenarios_arg
-
-    return load_scenarios_arg("scenarionet", argument)
