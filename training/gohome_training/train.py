@@ -478,7 +478,7 @@ def run(cfg: Mapping, datasets=None) -> dict:
                          lane_weight=float(lcfg["lane_weight"]), traj_weight=float(lcfg["traj_weight"]))
     step_module: nn.Module = TrainStep(model, loss_fn, bool(lcfg["force_positive_lanes"])).to(device)
     if world > 1:
-        step_module = nn.parallel.DistributedDataParallel(step_module, find_unused_parameters=True)
+        step_module = nn.parallel.DistributedDataParallel(step_module)  # every parameter takes part in every step
     optimizer = torch.optim.Adam(model.parameters(), lr=float(tcfg["lr"]))
     scheduler = torch.optim.lr_scheduler.MultiStepLR(
         optimizer, milestones=[int(m) for m in tcfg["lr_milestones"]], gamma=float(tcfg["lr_gamma"]))
