@@ -14,21 +14,28 @@ import numpy as np
 import torch
 from torch import nn
 
+from .. import _core
 from ..layers import GraphEncoder, MultiHeadAttention, SequenceEncoder
 
-LANE_POINT_DIM = 5  # gohome::kLanePointDim
-AGENT_STEP_DIM = 6  # gohome::kAgentStepDim
-TARGET_STEP_DIM = 3  # gohome::kTargetStepDim
-CELL_GEOM_DIM = 6  # gohome::kCellGeomDim
+# The feature layout is the C++ core's (include/gohome/config.hpp), read through the bindings.
+LANE_POINT_DIM = _core.LANE_POINT_DIM
+AGENT_STEP_DIM = _core.AGENT_STEP_DIM
+TARGET_STEP_DIM = _core.TARGET_STEP_DIM
+CELL_GEOM_DIM = _core.CELL_GEOM_DIM
+
+
+def _core_config(cfg: Mapping) -> "_core.ModelConfig":
+    import json
+    return _core.ModelConfig.from_json(json.dumps(dict(cfg)))
 
 
 def raster_rows(cfg: Mapping) -> int:
-    """Same rounding as ModelConfig::raster_rows()."""
-    return int(cfg["raster_length"] / cfg["raster_resolution"] + 0.5)
+    """ModelConfig::raster_rows() of the C++ core."""
+    return int(_core_config(cfg).raster_rows)
 
 
 def raster_cols(cfg: Mapping) -> int:
-    return int(cfg["raster_width"] / cfg["raster_resolution"] + 0.5)
+    return int(_core_config(cfg).raster_cols)
 
 
 @dataclass(frozen=True)
