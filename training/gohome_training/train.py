@@ -186,12 +186,17 @@ class TopLaneCells:
 def evaluate(model: GOHOME, loader, loss_fn: GohomeLoss, max_samples: int, miss_threshold: float,
              device: torch.device = torch.device("cpu"), cells: Optional[TopLaneCells] = None) -> Dict[str, float]:
     """Validation losses (true top-k, no forcing) and sampler metrics on up to max_samples, at the
-    model's own sampler settings. cells: for batches without raster cells (TopLaneCells)."""
+    model's own sampler settings. cells: for batches without raster cells (TopLaneCells). When
+    the loader's dataset tells each window's group (CachedDataset.group_of: the dataset, and the
+    INTERACTION location), minFDE is given per group too (`minFDE6/interaction/DR_...`)."""
     num_modes = int(model.cfg["num_modes"])
     model.eval()
     sums: Dict[str, float] = {}
     n_batches = 0
     fde, miss, recall = [], [], []
+    base = _base_dataset(loader.dataset)
+    group_of = getattr(base, "group_of", None)
+    by_group: Dict[str, List[float]] = {}
     for cpu_batch in loader:
         batch = to_device(cpu_batch, device)
         out = model(batch, None, cells(cpu_batch, device) if cells is not None else None)
@@ -214,6 +219,8 @@ def evaluate(model: GOHOME, loader, loss_fn: GohomeLoss, max_samples: int, miss_
             d = nearest_end_distance(ends, gt)
             fde.append(d)
             miss.append(float(d > miss_threshold))
+            if group_of is not None and math.isfinite(d):
+                by_group.setdefault(group_of(int(cpu_batch["index"][i])), []).append(d)
     model.train()
     metrics = {k: v / max(1, n_batches) for k, v in sums.items()}
     if fde:
@@ -222,6 +229,8 @@ def evaluate(model: GOHOME, loader, loss_fn: GohomeLoss, max_samples: int, miss_
         metrics[f"MR{num_modes}"] = float(np.mean(miss))
     if recall:
         metrics["lane_recall"] = float(np.mean(recall))
+    for group, values in sorted(by_group.items()):
+        metrics[f"minFDE{num_modes}/{group}"] = float(np.mean(values))
     return metrics
 
 

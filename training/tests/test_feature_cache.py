@@ -264,3 +264,21 @@ def test_resume_with_another_number_of_processes_is_refused(tree, tmp_path):
     torch.save(ckpt, path)
     with pytest.raises(ValueError, match="trained by 2 process"):
         run(cfg)
+
+
+def test_validation_reports_minfde_per_location(tree, tmp_path):
+    spec = f"interaction:inputs={tree}/interaction/recorded_trackfiles,map={tree}/interaction/maps"
+    cfg = load_config(None, [f"data={spec}", f"val_data={spec}", f"out_dir={tmp_path / 'run'}",
+                             f"samples.cache_dir={tmp_path / 'cache'}", "train.batch_size=8",
+                             "train.num_workers=0", "train.progress=false", "train.max_steps=1",
+                             "eval.max_samples=1000"])
+    cfg["model"] = dict(SMALL_MODEL)
+    record = run(cfg)["history"][-1]
+    per = {k: v for k, v in record.items() if k.startswith("val/minFDE6/")}
+    assert set(per) == {"val/minFDE6/interaction/SYN_A", "val/minFDE6/interaction/SYN_B"}
+    # The pooled minFDE is the window-weighted mean of the groups'.
+    ds = CachedDataset(FeatureCache(tmp_path / "cache", model_config(SMALL_MODEL), 10).ensure(source_files(spec)),
+                       model_config(SMALL_MODEL))
+    n = {g: sum(ds.group_of(i) == g for i in range(len(ds))) for g in ("interaction/SYN_A", "interaction/SYN_B")}
+    pooled = sum(per[f"val/minFDE6/{g}"] * n[g] for g in n) / sum(n.values())
+    assert pooled == pytest.approx(record["val/minFDE6"])
