@@ -4,7 +4,7 @@ SHELL := /bin/bash
 ROOT  := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
 ENV   := source $(ROOT)/scripts/env.sh
 
-.PHONY: setup build test test-core test-python test-ros demo bench clean help
+.PHONY: setup build test demo bench train clean help
 
 help:
 	@echo "make setup  - install apt packages and .venv (idempotent)"
@@ -12,6 +12,7 @@ help:
 	@echo "make test   - every test suite (gtest, rostest, pytest); fails if any fails or none ran"
 	@echo "make demo   - run the demo on bundled defaults"
 	@echo "make bench  - run the benchmarks and print per-stage timings"
+	@echo "make train  - go on training the bundled model for BUDGET (default 150m; docs/training.md)"
 
 setup:
 	@$(ROOT)/scripts/setup.sh
@@ -27,6 +28,10 @@ demo: build
 
 bench: build
 	@$(ENV) && $(ROOT)/scripts/bench.sh
+
+BUDGET ?= 150m
+train: build
+	@$(ROOT)/scripts/train_default_model.sh --budget $(BUDGET)
 
 clean:
 	rm -rf $(ROOT)/.ws
