@@ -44,12 +44,12 @@ PLAYER = "/scenario_player"
 # Bounds of the network (mean minADE / minFDE over K = 6 modes, 3 s horizon) on the slice
 # 144 .. 164 s, set at about 1.5x the values measured with the preliminary bundled model of
 # 2026-12-14 (minADE 0.534 m, minFDE 1.208 m over n = 959 predictions, lockstep: the same on every
-# run). The stage-3 model bundled now, with 3 mean-shift steps in its sampler, measures minADE
-# 0.460 m, minFDE 1.001 m (0.479 / 1.066 m without the steps; the stage-2 model 0.510 / 1.164 m);
-# constant velocity on the same predictions: ADE 1.406 m, FDE 3.811 m.
+# run). The 10-location model bundled now (epoch 6 of models/runs/interaction10, 2026-12-18)
+# measures minADE 0.326 m, minFDE 0.868 m; the EP0-only model before it 0.460 / 1.001 m; constant
+# velocity on the same predictions: ADE 1.406 m, FDE 3.811 m.
 # A worse model fails here and must be reviewed (then measure again and move the bounds). For
 # comparison, docs/results.md on the whole EP0 validation range (one window every 10 steps,
-# n = 148): minADE 0.46 m, minFDE 1.04 m; constant velocity FDE 3.7 m.
+# n = 148): minADE 0.33 m, minFDE 0.85 m; constant velocity FDE 3.7 m.
 NETWORK_MEAN_MIN_ADE = 0.80
 NETWORK_MEAN_MIN_FDE = 1.80
 MIN_PREDICTIONS = 800      # with a full history and future; measured 959

@@ -55,12 +55,11 @@ MEAN_MIN_FDE = 3.0   # measured 0.93 m
 FIRST_POINT = 1.0    # measured 0.25 m; m between the first predicted point and the truth at t_now + dt
 # Bounds of the bundled model (minADE/minFDE over its K = 6 modes), about 1.5 x the measured
 # values of the preliminary model (minADE 0.537 m, minFDE 1.184 m): they hold whatever the golden
-# file says. The stage-3 models/gohome_interaction.safetensors with 3 mean-shift steps of
-# 2026-12-15 (sha256 in the golden file) measures minADE 0.588 m, minFDE 1.374 m over 308
-# predictions (lockstep: the same) on this synthetic scene (0.624 / 1.472 m without the steps; the
-# stage-2 model before it: 0.615 / 1.467 m), worse than the
-# preliminary model although better on the real validation data (docs/results.md). A new model that is worse than this fails here: review it, then move the
-# bounds with the new measurement (scripts/record_golden.sh prints it).
+# file says. The 10-location model of 2026-12-18 (epoch 6 of models/runs/interaction10; sha256 in
+# the golden file) measures minADE 0.566 m, minFDE 0.926 m over 308 predictions (lockstep: the
+# same) on this synthetic scene; the EP0-only model before it measured 0.588 / 1.374 m. A new
+# model that is worse than the bounds fails here: review it, then move the bounds with the new
+# measurement (scripts/record_golden.sh prints it).
 NETWORK_MEAN_MIN_ADE = 0.80
 NETWORK_MEAN_MIN_FDE = 1.80
 # Golden comparison: the C++ core is deterministic and every history is fixed by lockstep.
