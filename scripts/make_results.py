@@ -97,7 +97,8 @@ def plot_curves(run_dirs: Sequence[Path], out: Path) -> bool:
     if not any_run:
         plt.close(fig)
         return False
-    for ax, title in zip(axes, ("loss (focal + lane + trajectory)", "validation minFDE6 (m)")):
+    axes[0].set_yscale("log")  # the first epoch's mean is far above the rest
+    for ax, title in zip(axes, ("loss (focal + lane + trajectory), log scale", "validation minFDE6 (m)")):
         ax.set_title(title)
         ax.set_xlabel("training windows seen (thousands)")
         ax.grid(alpha=0.3)
