@@ -12,11 +12,7 @@ Sources are named in the training config as `data=<name>[:<argument>]`:
 """
 from __future__ import annotations
 
-import hashlib
 import importlib
-import json
-import os
-from pathlib import Path
 from typing import Callable, Dict, List, Mapping, Optional, Sequence
 
 import numpy as np

@@ -426,15 +426,22 @@ def evenly_spaced_indices(n_total: int, n: Optional[int]) -> List[int]:
     return np.unique(np.linspace(0, n_total - 1, int(n)).round().astype(np.int64)).tolist()
 
 
-def cached_split(spec: str, cfg: Mapping, cache_dir=None, stride: int = 10, workers: int = 1) -> "CachedDataset":
-    """A file source (e.g. splits:val) as a CachedDataset; the cache is $GOHOME_CACHE_DIR or
+def cached_dataset(files: Sequence[SourceFile], cfg: Mapping, cache_dir=None, stride: int = 10,
+                   workers: int = 1, progress: bool = False) -> "CachedDataset":
+    """The windows of these files as a CachedDataset; the cache is $GOHOME_CACHE_DIR or
     ~/.cache/gohome/features unless given, and is built where missing."""
+    root = cache_dir or default_cache_dir()
+    shards = FeatureCache(root, cfg, stride).ensure(files, workers=workers, progress=progress)
+    return CachedDataset(shards, cfg)
+
+
+def cached_split(spec: str, cfg: Mapping, cache_dir=None, stride: int = 10, workers: int = 1) -> "CachedDataset":
+    """A file source (e.g. splits:val) as a CachedDataset (cached_dataset)."""
     from .data import source_files
     files = source_files(spec)
     if files is None:
         raise ValueError(f"{spec} is not a file source")
-    root = cache_dir or default_cache_dir()
-    return CachedDataset(FeatureCache(root, cfg, stride).ensure(files, workers=workers), cfg)
+    return cached_dataset(files, cfg, cache_dir, stride, workers)
 
 
 def default_cache_dir() -> Path:
@@ -468,9 +475,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             print(f"gohome-cache: {key}={cfg[key]} is not a file source; nothing to cache", file=sys.stderr)
             continue
         t0 = time.time()
-        shards = cache.ensure(files, workers=args.workers, progress=True)
-        ds = CachedDataset(shards, mcfg)
-        used += [s.folder for s in shards]
+        ds = cached_dataset(files, mcfg, cache.root, cache.stride, args.workers, progress=True)
+        used += [s.folder for s in ds.shards]
         print(json.dumps({key: cfg[key], "files": len(files), "windows": len(ds), "dropped": ds.dropped,
                           "bytes": ds.nbytes(), "seconds": round(time.time() - t0, 1)}))
     if args.prune:

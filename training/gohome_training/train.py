@@ -252,14 +252,12 @@ def _dataset(spec: str, mcfg: Mapping, samples_cfg: Mapping, mirror: bool, progr
     (samples.cache_dir, default $GOHOME_CACHE_DIR or ~/.cache/gohome/features), others
     featurized in memory."""
     from .data import source_files
-    from .feature_cache import CachedDataset, FeatureCache, default_cache_dir
+    from .feature_cache import cached_dataset
     stride = int(samples_cfg["stride"])
-    cache_dir = samples_cfg.get("cache_dir") or default_cache_dir()
     files = source_files(spec, mirror=mirror)
     if files is not None:
         workers = int(samples_cfg.get("cache_workers") or os.cpu_count() or 1)
-        shards = FeatureCache(cache_dir, mcfg, stride).ensure(files, workers=workers, progress=progress)
-        return CachedDataset(shards, mcfg)
+        return cached_dataset(files, mcfg, samples_cfg.get("cache_dir"), stride, workers, progress)
     scenarios = load_source(spec)
     if mirror:
         from .datasets.augment import with_mirrored
