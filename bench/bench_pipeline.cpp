@@ -3,10 +3,10 @@
 //   bench_pipeline [--weights FILE] [--reps N] [--seed S] [--sizes LIST]
 //
 // Without --weights the model has random weights (timings do not depend on the values).
-// Stages per target: featurize, model forward (encoders, graph, ranking, rasters, projection as
-// one block: Model::forward exposes no sub-stages; only its raster cell geometry, a Featurizer
-// call, is timed again on its own), sampler, completion, and the whole Predictor::predict call
-// for one target. Map pre-processing (LaneGraph::build) is timed per scene.
+// Stages per target, in the Predictor's order: featurize, Model::rank (encoders, graph, lane
+// ranking), the raster cell geometry of the top-k lanes (Featurizer::raster_cells),
+// Model::heatmap (rasters, image connection, cell head), sampler, completion, and the whole
+// Predictor::predict call for one target. Map pre-processing (LaneGraph::build) is timed per scene.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -133,7 +133,7 @@ int main(int argc, char** argv) {
       const Scene scene = synthetic::generate_grid(size.blocks_x, size.blocks_y, opt);
       const double t_now = scene.current_time;
 
-      Samples build, feat, fwd, raster, samp, comp, pred;
+      Samples build, feat, rank, raster, heat, fwd, samp, comp, pred;
       LaneGraph graph;
       for (int r = 0; r < std::max(1, reps / 4); ++r) {
         const auto t0 = Clock::now();
@@ -162,25 +162,27 @@ int main(int argc, char** argv) {
           featurizer.featurize(graph, scene.agents, j, t_now, f);
           const auto t1 = Clock::now();
           if (f.num_lanes == 0) continue;
-          model.forward(featurizer, graph, f, ws);
+          model.rank(f, ws);
+          const auto t2a = Clock::now();
+          featurizer.raster_cells(graph, f, ws.top_lanes.data(), static_cast<int>(ws.top_lanes.size()), cells);
+          const auto t2b = Clock::now();
+          model.heatmap(cells, ws);
           const auto t2 = Clock::now();
           const int n = sampler.sample(ws.heatmap, cfg.num_modes, ends);
           const auto t3 = Clock::now();
           if (n > 0) model.complete(f, ends, n, trajs);
           const auto t4 = Clock::now();
-          // Raster cell geometry is a sub-stage of forward that the featurizer exposes: timed
-          // again on its own (same lanes, same buffers) to show its share of forward.
-          featurizer.raster_cells(graph, f, ws.top_lanes.data(), static_cast<int>(ws.top_lanes.size()), cells);
-          const auto t4b = Clock::now();
           const auto p = predictor.predict(scene.agents, t_now, {scene.agents[j].id});
           const auto t5 = Clock::now();
           if (r < 0) continue;
-          raster.us.push_back(micros(t4, t4b));
           feat.us.push_back(micros(t0, t1));
+          rank.us.push_back(micros(t1, t2a));
+          raster.us.push_back(micros(t2a, t2b));
+          heat.us.push_back(micros(t2b, t2));
           fwd.us.push_back(micros(t1, t2));
           samp.us.push_back(micros(t2, t3));
           comp.us.push_back(micros(t3, t4));
-          pred.us.push_back(micros(t4b, t5));
+          pred.us.push_back(micros(t4, t5));
           lanes_sum += f.num_lanes;
           support_sum += ws.heatmap.support.size();
           fallbacks += p[0].fallback ? 1 : 0;
@@ -200,8 +202,10 @@ int main(int argc, char** argv) {
       };
       row("map: LaneGraph::build (per map)", build);
       row("featurize", feat);
-      row("model forward (enc+graph+raster)", fwd);
-      row("  of which raster cell geometry", raster);
+      row("model forward (rank+cells+heatmap)", fwd);
+      row("  Model::rank (enc+graph+ranking)", rank);
+      row("  raster cell geometry (top-k)", raster);
+      row("  Model::heatmap (rasters+cells)", heat);
       row("sampler", samp);
       row("completion (traj MLP)", comp);
       row("Predictor::predict (1 target)", pred);

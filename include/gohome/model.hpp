@@ -8,7 +8,6 @@
 #include "gohome/config.hpp"
 #include "gohome/featurizer.hpp"
 #include "gohome/heatmap.hpp"
-#include "gohome/lane_graph.hpp"
 #include "gohome/sampler.hpp"
 #include "gohome/weights.hpp"
 
@@ -26,7 +25,7 @@ struct Workspace {
   RowMatrixXf graph2;     // (L, C) after Ego2Agents and GraphEncoder2
   Eigen::VectorXf lane_scores;  // (L)
   std::vector<int> top_lanes;   // (k) lane indices, by descending score
-  RasterCells cells;            // geometry of the top-k lanes
+  RasterCells cells;            // geometry of the top-k lanes (the caller's, see Model::heatmap)
   RowMatrixXf cell_feats;       // (k*h*w, Rc) R_features
   RowMatrixXf cell_prob;        // (k*h*w, 1)
   Heatmap heatmap;
@@ -42,9 +41,14 @@ class Model {
   static std::map<std::string, Tensor> random_tensors(const ModelConfig& cfg, unsigned seed);
 
   const ModelConfig& config() const { return cfg_; }
-  // Encoders, graph, ranking, rasters, projection: fills ws (heatmap included).
-  void forward(const Featurizer& featurizer, const LaneGraph& graph, const Features& f,
-               Workspace& ws) const;
+  // The forward in two steps, with the lanes' raster cells computed in between by the caller
+  // (Featurizer::raster_cells of ws.top_lanes), so that the network never sees the map:
+  // rank: encoders, graph, lane scores and the top-k lanes (fills ws up to top_lanes).
+  void rank(const Features& f, Workspace& ws) const;
+  // heatmap: the rasters of the ranked lanes, the image connection, the cell head and the
+  // heatmap (fills cell_feats, cell_prob, heatmap). cells: the cells of ws.top_lanes, in that
+  // order; ws must hold the rank() of the same features.
+  void heatmap(const RasterCells& cells, Workspace& ws) const;
   // Trajectory completion for end points (target frame): out (n, future_steps) points, target frame.
   void complete(const Features& f, const std::vector<EndPoint>& ends, int n,
                 std::vector<Eigen::MatrixX2d>& out) const;

@@ -1,6 +1,6 @@
-// The GOHOME forward pass (docs/architecture.md, "Forward", steps 1-14) on the layers of
-// layers.hpp. Every buffer is sized for the config's maxima on the first forward() with a given
-// Workspace; later calls allocate nothing.
+// The GOHOME forward pass (docs/architecture.md, "Forward", steps 1-13) on the layers of
+// layers.hpp: rank() runs steps 1-9, heatmap() steps 10-13. Every buffer is sized for the
+// config's maxima on the first rank() with a given Workspace; later calls allocate nothing.
 #include "gohome/model.hpp"
 
 #include <algorithm>
@@ -46,6 +46,8 @@ struct Model::Impl {
 
 struct Workspace::Scratch {
   std::array<int, 12> key{};
+  bool ranked = false;      // rank() filled the activations that heatmap() reads
+  int ranked_lanes = 0;     // num_lanes of that rank()
   nn::SequenceScratch lanes, agents;
   nn::GraphScratch graph;
   nn::AttentionScratch attention;
@@ -97,7 +99,7 @@ void prepare(const ModelConfig& cfg, Workspace& ws) {
 }
 
 void check_features(const ModelConfig& cfg, const Features& f) {
-  auto bad = [](const std::string& what) { throw InputError("model forward: " + what); };
+  auto bad = [](const std::string& what) { throw InputError("model rank: " + what); };
   if (f.num_lanes < 0 || f.num_lanes > cfg.max_lanes)
     bad("num_lanes " + std::to_string(f.num_lanes) + " outside [0, max_lanes " +
         std::to_string(cfg.max_lanes) + "]");
@@ -197,15 +199,13 @@ std::map<std::string, Tensor> Model::random_tensors(const ModelConfig& cfg, unsi
   return out;
 }
 
-void Model::forward(const Featurizer& featurizer, const LaneGraph& graph, const Features& f,
-                    Workspace& ws) const {
+void Model::rank(const Features& f, Workspace& ws) const {
   check_features(cfg_, f);
   prepare(cfg_, ws);
   const Impl& m = *impl_;
   Workspace::Scratch& s = *ws.scratch;
   const int L = f.num_lanes, N = f.num_agents, C = cfg_.channels;
-  const int Rc = cfg_.raster_channels, h = cfg_.raster_rows(), w = cfg_.raster_cols();
-  const int hw = h * w;
+  s.ranked = false;  // until the top-k below is written
 
   // 1-2. encoders
   auto lane_enc = ws.lane_enc.topRows(L);
@@ -238,7 +238,7 @@ void Model::forward(const Featurizer& featurizer, const LaneGraph& graph, const 
   m.lane_score.apply(g2, scores);
   nn::sigmoid(scores);
   if (!scores.allFinite())  // NaN would break the ranking below
-    throw InputError("model forward: lane scores are not finite (non-finite features or weights)");
+    throw InputError("model rank: lane scores are not finite (non-finite features or weights)");
 
   // 9. top-k: highest score first, ties to the lower index
   const int k = std::min(cfg_.top_k, L);
@@ -247,17 +247,29 @@ void Model::forward(const Featurizer& featurizer, const LaneGraph& graph, const 
   std::partial_sort(s.order.begin(), s.order.begin() + k, s.order.begin() + L,
                     [sc](int a, int b) { return sc[a] > sc[b] || (sc[a] == sc[b] && a < b); });
   ws.top_lanes.assign(s.order.begin(), s.order.begin() + k);
+  s.ranked = true;
+  s.ranked_lanes = L;
+}
+
+void Model::heatmap(const RasterCells& cells, Workspace& ws) const {
+  if (!ws.scratch || ws.scratch->key != workspace_key(cfg_) || !ws.scratch->ranked)
+    throw InputError("model heatmap: the workspace holds no rank() of this model");
+  const Impl& m = *impl_;
+  Workspace::Scratch& s = *ws.scratch;
+  s.ranked = false;  // one heatmap per rank: a second call would mix in stale rows
+  const int Rc = cfg_.raster_channels, h = cfg_.raster_rows(), w = cfg_.raster_cols();
+  const int hw = h * w;
+  const int k = static_cast<int>(ws.top_lanes.size());
+  auto g2 = ws.graph2.topRows(s.ranked_lanes);
 
   const HeatmapGeometry& geo = m.geometry;
   ws.heatmap.reset(geo);
-  if (k == 0) {
-    ws.cells.num_lanes = 0;
-    return;
-  }
-  featurizer.raster_cells(graph, f, ws.top_lanes.data(), k, ws.cells);
+  if (k == 0) return;
   const int n = k * hw;
-  if (ws.cells.geom.rows() < n || static_cast<int>(ws.cells.pixel.size()) < n)
-    throw InputError("model forward: raster_cells returned fewer rows than k*h*w");
+  if (cells.num_lanes != k || cells.geom.rows() < n || static_cast<int>(cells.pixel.size()) < n)
+    throw InputError("model heatmap: raster cells of " + std::to_string(cells.num_lanes) +
+                     " lanes (" + std::to_string(cells.pixel.size()) + " cells) for " +
+                     std::to_string(k) + " top lanes of " + std::to_string(hw) + " cells each");
 
   // 10. raster features Rf[i, a, b] = ReLU(long_i[a] + lat_i[b])
   auto top_enc = s.top_enc.topRows(k);
@@ -292,7 +304,7 @@ void Model::forward(const Featurizer& featurizer, const LaneGraph& graph, const 
     raster_features(std::integral_constant<int, 0>{});
 
   // 11. image connection: mean per pixel, [mean, count] -> image_proj -> ReLU, back to cells
-  const int32_t* pixel = ws.cells.pixel.data();
+  const int32_t* pixel = cells.pixel.data();
   s.image.reset(geo.rows * geo.cols, Rc);
   s.image.scatter_add(pixel, ws.cell_feats.data(), n, Rc);
   s.image.finalize_mean();
@@ -310,7 +322,7 @@ void Model::forward(const Featurizer& featurizer, const LaneGraph& graph, const 
   s.image.gather(pixel, n, cell_in.data() + Rc, in_dim);
 
   // 12. cell head on [Rf, I2 at the cell's pixel, cell_geom]
-  cell_in.rightCols(kCellGeomDim) = ws.cells.geom.topRows(n);
+  cell_in.rightCols(kCellGeomDim) = cells.geom.topRows(n);
   auto hidden = s.cell_hidden.topRows(n);
   nn::gemm_packed(cell_in, m.cell_hidden_packed, m.cell_hidden.bias.data(), hidden, false,
                   /*relu=*/true);

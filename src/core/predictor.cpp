@@ -151,7 +151,14 @@ struct Predictor::Impl {
       reason = "no lane inside the input square";
       return false;
     }
-    for (size_t m = 0; m < models.size(); ++m) models[m].forward(featurizer, graph, features, workspaces[m]);
+    // featurize -> rank -> raster cells of the top-k -> heatmap, per model (each ranks its own lanes)
+    for (size_t m = 0; m < models.size(); ++m) {
+      Workspace& ws = workspaces[m];
+      models[m].rank(features, ws);
+      featurizer.raster_cells(graph, features, ws.top_lanes.data(), static_cast<int>(ws.top_lanes.size()),
+                              ws.cells);
+      models[m].heatmap(ws.cells, ws);
+    }
     const Heatmap* heatmap = &workspaces.front().heatmap;
     if (models.size() > 1) {
       ensemble_heatmaps(heatmap_ptrs, ensemble_weights, ensembled);

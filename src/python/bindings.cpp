@@ -593,6 +593,14 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("config", &WeightsFile::config)
       .def("tensors", [](const WeightsFile& w) { return tensors_to_dict(w.tensors()); });
 
+  py::class_<Workspace>(m, "Workspace")
+      .def(py::init<>())
+      .def_property_readonly("top_lanes", [](const Workspace& ws) {
+        std::vector<int> top(ws.top_lanes.begin(), ws.top_lanes.end());
+        return top;
+      })
+      .def_readonly("heatmap", &Workspace::heatmap);
+
   py::class_<Model>(m, "Model")
       .def(py::init<const WeightsFile&>())
       .def_static("load", [](const std::string& path) { return Model(WeightsFile::load(path)); })
@@ -600,10 +608,12 @@ PYBIND11_MODULE(_core, m) {
         return tensors_to_dict(Model::random_tensors(cfg, seed));
       })
       .def_property_readonly("config", &Model::config)
-      .def("forward", [](const Model& model, const Featurizer& fz, const LaneGraph& g, const Features& f) {
-        // Runs the Eigen forward and returns the Workspace activations as numpy arrays.
-        Workspace ws;
-        model.forward(fz, g, f, ws);
+      .def("rank", &Model::rank, py::arg("features"), py::arg("workspace"),
+           "Steps 1-9 (encoders, graph, lane scores, top-k) into the workspace.")
+      .def("heatmap", &Model::heatmap, py::arg("cells"), py::arg("workspace"),
+           "Steps 10-13 on the raster cells of workspace.top_lanes (Featurizer.raster_cells).")
+      .def("activations", [](const Model& model, const Features& f, const Workspace& ws) {
+        // The workspace's activations after rank() and heatmap() on f, as numpy arrays.
         const int L = f.num_lanes, N = f.num_agents;
         const int k = static_cast<int>(ws.top_lanes.size());
         const int cells = k * model.config().raster_cells();
@@ -617,17 +627,13 @@ PYBIND11_MODULE(_core, m) {
         d["lane_scores"] = vec_to_np(scores);
         std::vector<int64_t> top(ws.top_lanes.begin(), ws.top_lanes.end());
         d["top_lanes"] = vec_to_np(top);
-        d["cell_geom"] = rows_to_np(ws.cells.geom, cells);
-        std::vector<int32_t> pix(ws.cells.pixel.begin(), ws.cells.pixel.begin() + std::min<size_t>(cells, ws.cells.pixel.size()));
-        d["cell_pixel"] = vec_to_np(pix);
         d["cell_feats"] = rows_to_np(ws.cell_feats, cells);
         d["cell_prob"] = rows_to_np(ws.cell_prob, cells);
         d["heatmap"] = vec_to_np(ws.heatmap.values);
         std::vector<int64_t> support(ws.heatmap.support.begin(), ws.heatmap.support.end());
         d["heatmap_support"] = vec_to_np(support);
-        d["heatmap_obj"] = ws.heatmap;
         return d;
-      }, py::arg("featurizer"), py::arg("graph"), py::arg("features"))
+      }, py::arg("features"), py::arg("workspace"))
       .def("complete", [](const Model& model, const Features& f, const std::vector<EndPoint>& ends) {
         std::vector<Eigen::MatrixX2d> out;
         model.complete(f, ends, static_cast<int>(ends.size()), out);

@@ -1,11 +1,10 @@
 // The full forward on a hand-built road of ~140 lane pieces and 10 agents: shapes, ranking,
 // the raster/projection tail recomputed with scalar loops, heatmap support, determinism,
-// completion, zero heap allocations on the second call, and timing.
+// completion, zero heap allocations on the second call, and the rank -> cells -> heatmap contract.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <map>
@@ -124,6 +123,13 @@ struct Fixture {
     featurizer->featurize(graph, agents, target, 1.1, f);
     return f;
   }
+  // The Predictor's straight line: rank, the raster cells of the top-k, heatmap.
+  void forward(const Features& f, Workspace& ws) const {
+    model->rank(f, ws);
+    featurizer->raster_cells(graph, f, ws.top_lanes.data(), static_cast<int>(ws.top_lanes.size()),
+                             ws.cells);
+    model->heatmap(ws.cells, ws);
+  }
 };
 
 const Fixture& fixture() {
@@ -142,7 +148,7 @@ TEST(Model, ShapesAndTopK) {
   ASSERT_GE(f.num_lanes, 120);
   ASSERT_EQ(f.num_agents, 10);
   Workspace ws;
-  fx.model->forward(*fx.featurizer, fx.graph, f, ws);
+  fx.forward(f, ws);
   const int L = f.num_lanes, C = cfg.channels;
   EXPECT_GE(ws.lane_enc.rows(), L);
   EXPECT_EQ(ws.lane_enc.cols(), C);
@@ -180,7 +186,7 @@ TEST(Model, RasterProjectionAndHeatmapMatchScalarReference) {
   const ModelConfig& cfg = fx.cfg;
   Features f = fx.features(3);
   Workspace ws;
-  fx.model->forward(*fx.featurizer, fx.graph, f, ws);
+  fx.forward(f, ws);
   WeightsFile wf = WeightsFile::from_tensors(cfg, Model::random_tensors(cfg, 3));
   auto W = [&](const std::string& n) { return wf.at(n).data; };
   const int C = cfg.channels, Rc = cfg.raster_channels, h = cfg.raster_rows(), w = cfg.raster_cols();
@@ -280,9 +286,9 @@ TEST(Model, DeterministicAndSeedDependent) {
   const Fixture& fx = fixture();
   Features f = fx.features(1);
   Workspace a, b;
-  fx.model->forward(*fx.featurizer, fx.graph, f, a);
-  fx.model->forward(*fx.featurizer, fx.graph, f, b);
-  fx.model->forward(*fx.featurizer, fx.graph, f, b);  // reused workspace gives the same
+  fx.forward(f, a);
+  fx.forward(f, b);
+  fx.forward(f, b);  // reused workspace gives the same
   EXPECT_EQ(a.top_lanes, b.top_lanes);
   EXPECT_EQ(a.heatmap.support, b.heatmap.support);
   EXPECT_EQ(a.heatmap.values, b.heatmap.values);
@@ -350,20 +356,20 @@ TEST(Model, NoHeapAllocationAfterFirstForward) {
   std::vector<EndPoint> ends(6);
   for (int i = 0; i < 6; ++i) ends[i].x = 3.0 * i;
   std::vector<Eigen::MatrixX2d> out;
-  fx.model->forward(*fx.featurizer, fx.graph, f0, ws);
+  fx.forward(f0, ws);
   fx.model->complete(f0, ends, 6, out);
 
   g_allocations = 0;
   g_counting = true;
-  fx.model->forward(*fx.featurizer, fx.graph, f1, ws);  // another target: other sizes inside
-  fx.model->forward(*fx.featurizer, fx.graph, f0, ws);
+  fx.forward(f1, ws);  // another target: other sizes inside
+  fx.forward(f0, ws);
   fx.model->complete(f1, ends, 6, out);
   g_counting = false;
   EXPECT_EQ(g_allocations.load(), 0);
 
   // The counter does count (guards against a silently disabled hook).
   g_counting = true;
-  { Workspace fresh; fx.model->forward(*fx.featurizer, fx.graph, f0, fresh); }
+  { Workspace fresh; fx.forward(f0, fresh); }
   g_counting = false;
   EXPECT_GT(g_allocations.load(), 0);
 }
@@ -374,13 +380,43 @@ TEST(Model, RejectsBadFeatures) {
   Workspace ws;
   Features none = f;
   none.num_agents = 0;
-  EXPECT_THROW(fx.model->forward(*fx.featurizer, fx.graph, none, ws), InputError);
+  EXPECT_THROW(fx.model->rank(none, ws), InputError);
   Features many = f;
   many.num_lanes = fx.cfg.max_lanes + 1;
-  EXPECT_THROW(fx.model->forward(*fx.featurizer, fx.graph, many, ws), InputError);
+  EXPECT_THROW(fx.model->rank(many, ws), InputError);
   Features bad_rel = f;
   bad_rel.relations[kSucc].push_back({0, f.num_lanes});
-  EXPECT_THROW(fx.model->forward(*fx.featurizer, fx.graph, bad_rel, ws), InputError);
+  EXPECT_THROW(fx.model->rank(bad_rel, ws), InputError);
+}
+
+// heatmap() reads what rank() left in the workspace: without it, or with the cells of other
+// lanes, it refuses instead of mixing stale rows into a heatmap.
+TEST(Model, HeatmapNeedsTheRankAndItsCells) {
+  const Fixture& fx = fixture();
+  Features f = fx.features(2);
+  Workspace fresh;
+  RasterCells cells;
+  EXPECT_THROW(fx.model->heatmap(cells, fresh), InputError);
+
+  Workspace ws;
+  fx.model->rank(f, ws);
+  const int k = static_cast<int>(ws.top_lanes.size());
+  ASSERT_GT(k, 1);
+  fx.featurizer->raster_cells(fx.graph, f, ws.top_lanes.data(), k - 1, cells);  // one lane short
+  EXPECT_THROW(fx.model->heatmap(cells, ws), InputError);
+
+  fx.model->rank(f, ws);
+  fx.featurizer->raster_cells(fx.graph, f, ws.top_lanes.data(), k, cells);
+  fx.model->heatmap(cells, ws);
+  EXPECT_FALSE(ws.heatmap.support.empty());
+  EXPECT_THROW(fx.model->heatmap(cells, ws), InputError);  // one heatmap per rank
+
+  // Another model's workspace holds activations of other weights and sizes.
+  ModelConfig small = fx.cfg;
+  small.top_k = 4;
+  Model other(WeightsFile::from_tensors(small, Model::random_tensors(small, 5)));
+  fx.model->rank(f, ws);
+  EXPECT_THROW(other.heatmap(cells, ws), InputError);
 }
 
 TEST(Model, RejectsMisshapedWeights) {
@@ -388,28 +424,4 @@ TEST(Model, RejectsMisshapedWeights) {
   auto t = Model::random_tensors(cfg, 1);
   t["cell_out.weight"].shape = {16, 1};
   EXPECT_THROW(Model(WeightsFile::from_tensors(cfg, t)), WeightsError);
-}
-
-TEST(Model, TimingPerTarget) {
-  const Fixture& fx = fixture();
-  std::vector<Features> feats;
-  for (size_t a = 0; a < fx.agents.size(); ++a) feats.push_back(fx.features(a));
-  Workspace ws;
-  for (const auto& f : feats) fx.model->forward(*fx.featurizer, fx.graph, f, ws);  // warm
-  const int reps = 5;
-  double total = 0, best = 1e9;
-  for (int r = 0; r < reps; ++r)
-    for (const auto& f : feats) {
-      const auto t0 = std::chrono::steady_clock::now();
-      fx.model->forward(*fx.featurizer, fx.graph, f, ws);
-      const double dt = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      total += dt;
-      best = std::min(best, dt);
-    }
-  const double ms = total / (reps * feats.size());
-  std::printf("forward: mean %.3f ms, min %.3f ms per target (%d lanes, %d agents, top_k %d)\n", ms,
-              best, feats[0].num_lanes, feats[0].num_agents, fx.cfg.top_k);
-  RecordProperty("forward_ms_mean", std::to_string(ms));
-  RecordProperty("forward_ms_min", std::to_string(best));
-  EXPECT_LT(ms, 50.0);  // a gross regression guard only; the benchmark reports the real number
 }

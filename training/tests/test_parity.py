@@ -29,9 +29,15 @@ def cpp_run(model_path, featurizer: Featurizer, sample):
     cm = _core.Model.load(str(model_path))
     cs = featurizer.scenario(sample.scenario)
     f = featurizer.core.featurize(cs.graph, cs.agents, cs.index_of[sample.target_id], sample.t_now)
-    out = cm.forward(featurizer.core, cs.graph, f)
+    # The Predictor's straight line: rank, the raster cells of the top-k, heatmap.
+    ws = _core.Workspace()
+    cm.rank(f, ws)
+    cells = featurizer.core.raster_cells(cs.graph, f, ws.top_lanes)
+    cm.heatmap(cells, ws)
+    out = cm.activations(f, ws)
+    out["cell_geom"], out["cell_pixel"] = cells.geom, cells.pixel
     sampler = _core.GreedySampler(cm.config.sampler_radius, cm.config.sampler_mean_shift_steps)
-    ends = sampler.sample(out["heatmap_obj"], cm.config.num_modes)
+    ends = sampler.sample(ws.heatmap, cm.config.num_modes)
     out["ends"] = ends
     out["trajectories"] = np.stack(cm.complete(f, ends)) if ends else np.zeros((0, cm.config.future_steps, 2))
     return out, f

@@ -134,7 +134,8 @@ class GOHOME(nn.Module):
     # ---------------------------------------------------------------------------------------
     def forward(self, batch: Mapping[str, torch.Tensor],
                 lane_priority: Optional[torch.Tensor] = None, cells=None) -> Dict[str, torch.Tensor]:
-        """rank, then the rasters of the top lanes and the heatmap.
+        """rank, then the rasters of the top lanes and the heatmap (the C++ Model::rank and
+        Model::heatmap, with the cells of the top lanes in between).
 
         batch: lane_points (B, L, P, 5), lane_mask (B, L), edges [4 x (2, E)] flat (dst, src),
         agent_feats (B, N, Th, 6), agent_mask (B, N), and the raster cells of every lane,
@@ -152,7 +153,7 @@ class GOHOME(nn.Module):
             geom, pixel = self.gather_cells(top_lanes, batch["cell_geom"], batch["cell_pixel"])
         else:
             geom, pixel = cells(top_lanes)
-        heat = self.rasterize(ranked["graph2"], top_lanes, geom, pixel)
+        heat = self.heatmap(ranked["graph2"], top_lanes, geom, pixel)
         heat.update(ranked)
         return heat
 
@@ -213,7 +214,7 @@ class GOHOME(nn.Module):
         rank = torch.arange(k, device=scores.device).expand_as(order)
         return torch.where(rank < lane_mask.sum(1, keepdim=True), order, torch.full_like(order, -1))
 
-    def rasterize(self, graph2: torch.Tensor, top_lanes: torch.Tensor, geom: torch.Tensor,
+    def heatmap(self, graph2: torch.Tensor, top_lanes: torch.Tensor, geom: torch.Tensor,
                   pixel: torch.Tensor) -> Dict[str, torch.Tensor]:
         """Steps 10-13: lane rasters of the top lanes, image connection, cell head, heatmap.
         geom (B, k, h*w, 6), pixel (B, k, h*w): the cells of the top lanes, in top_lanes' order."""
