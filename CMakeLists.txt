@@ -9,7 +9,10 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
-option(GOHOME_NATIVE "Optimise for this machine's CPU (-march=native)" ON)
+# Off by default: the product kernels pick AVX-512 / AVX2+FMA / plain at run time, so one build
+# runs on any x86-64 CPU. ON builds for the build machine only; it is PUBLIC because it changes
+# Eigen's alignment and so the ABI of every type that holds an Eigen matrix.
+option(GOHOME_NATIVE "Build for this machine's CPU only (-march=native, not portable)" OFF)
 option(GOHOME_BUILD_TESTS "Build the gtest suites" ON)
 option(GOHOME_BUILD_PYTHON "Build the Python bindings (pybind11)" ON)
 
@@ -33,7 +36,15 @@ endif()
 
 # ---- core library -------------------------------------------------------------------------
 file(GLOB GOHOME_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
-add_library(gohome_core ${GOHOME_CORE_SOURCES})
+# The product kernels: one file per instruction set, each with its own flags (kernels/gemm.hpp).
+set(GOHOME_KERNEL_SOURCES src/core/kernels/gemm.cpp src/core/kernels/gemm_generic.cpp
+    src/core/kernels/gemm_avx2.cpp src/core/kernels/gemm_avx512.cpp)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
+  set_source_files_properties(src/core/kernels/gemm_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+  set_source_files_properties(src/core/kernels/gemm_avx512.cpp PROPERTIES
+                              COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mfma;-Wno-maybe-uninitialized")
+endif()
+add_library(gohome_core ${GOHOME_CORE_SOURCES} ${GOHOME_KERNEL_SOURCES})
 target_include_directories(gohome_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(gohome_core PUBLIC Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json)
@@ -76,6 +87,13 @@ if(GOHOME_BUILD_TESTS)
     target_compile_definitions(${name} PRIVATE GOHOME_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     # One ctest entry per executable; gtest XML for catkin_test_results.
     add_test(NAME ${name} COMMAND ${name} --gtest_output=xml:${CMAKE_BINARY_DIR}/test_results/gohome/gtest-${name}.xml)
+  endforeach()
+  # The forced plain kernel path (kernels/gemm.hpp): the layers, the model and the golden
+  # predictions must hold on it too, whatever this CPU's best path is.
+  foreach(name test_layers test_model test_predictor)
+    add_test(NAME ${name}_generic_kernel COMMAND ${name}
+             --gtest_output=xml:${CMAKE_BINARY_DIR}/test_results/gohome/gtest-${name}_generic_kernel.xml)
+    set_tests_properties(${name}_generic_kernel PROPERTIES ENVIRONMENT GOHOME_KERNEL=generic)
   endforeach()
   # The tools refuse malformed numbers (cli.hpp) instead of reading them as 0.
   add_test(NAME tools_reject_bad_numbers COMMAND ${CMAKE_COMMAND}

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <string>
 #include <vector>
@@ -28,6 +29,7 @@
 #include "gohome/weights.hpp"
 
 #include "cli.hpp"
+#include "gohome/kernels/gemm.hpp"
 
 namespace {
 
@@ -83,6 +85,24 @@ std::vector<SceneSize> parse_sizes(const std::string& s) {
 
 }  // namespace
 
+// The CPU's model name and SIMD flags, so that every printed figure says where it came from.
+static std::string cpu_model() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line, model = "unknown", flags;
+  while (std::getline(in, line)) {
+    const auto colon = line.find(':');
+    if (colon == std::string::npos) continue;
+    const std::string key = line.substr(0, line.find_last_not_of(" \t", colon - 1) + 1);
+    const std::string value = line.substr(std::min(line.size(), colon + 2));
+    if (key == "model name" && model == "unknown") model = value;
+    if (key == "flags" && flags.empty()) flags = " " + value + " ";
+  }
+  std::string simd;
+  for (const char* f : {"sse4_2", "avx", "avx2", "fma", "avx512f", "avx512dq", "avx512bw", "avx512vl"})
+    if (flags.find(std::string(" ") + f + " ") != std::string::npos) simd += std::string(simd.empty() ? "" : " ") + f;
+  return model + " [" + (simd.empty() ? "no SIMD flags found" : simd) + "]";
+}
+
 int main(int argc, char** argv) {
   std::string weights_path;
   int reps = 20;
@@ -122,6 +142,8 @@ int main(int argc, char** argv) {
     if (!temp_file.empty()) std::filesystem::remove(temp_file);
     const Featurizer featurizer(cfg);
     GreedySampler sampler(cfg.sampler_radius, cfg.sampler_mean_shift_steps);
+    std::printf("cpu: %s; product kernel: %s (GOHOME_KERNEL forces generic, avx2 or avx512)\n",
+                cpu_model().c_str(), kernels::isa_name(kernels::active_isa()));
     std::printf("config: C=%d, top_k=%d, heatmap %dx%d @ %.2f m, max_lanes=%d, K=%d; reps=%d, 1 thread\n",
                 cfg.channels, cfg.top_k, cfg.heatmap_rows, cfg.heatmap_cols, cfg.heatmap_resolution,
                 cfg.max_lanes, cfg.num_modes, reps);

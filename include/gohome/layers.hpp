@@ -13,6 +13,7 @@
 
 #include "gohome/config.hpp"
 #include "gohome/featurizer.hpp"  // RowMatrixXf
+#include "gohome/kernels/gemm.hpp"
 #include "gohome/weights.hpp"
 
 namespace gohome::nn {
@@ -31,27 +32,18 @@ void linear_nt(ConstMat a, ConstMat w, const RowVectorXf& bias, OutMat y);
 void relu(OutMat x);     // in place
 void sigmoid(OutMat x);  // in place
 
-// A weight matrix W (n, k) repacked once for y = a W^T: column panels of panel_width() outputs
-// (one SIMD packet), depth-major inside a panel, zero-padded. The product kernel reads it as
-// is, so no operand packing happens per call (Eigen's GEMM repacks W on every product).
-class PackedMatrix {
+// A weight matrix repacked once for the product kernel (kernels/gemm.hpp), from an Eigen block.
+class PackedMatrix : public kernels::PackedMatrix {
  public:
   PackedMatrix() = default;
-  explicit PackedMatrix(ConstMat w);
-  static int panel_width();
-  int rows() const { return rows_; }    // n: outputs
-  int depth() const { return depth_; }  // k
-  int panels() const { return panels_; }
-  const float* panel(int p) const { return data_.data() + static_cast<size_t>(p) * depth_ * panel_width(); }
-
- private:
-  int rows_ = 0, depth_ = 0, panels_ = 0;
-  std::vector<float, Eigen::aligned_allocator<float>> data_;
+  explicit PackedMatrix(ConstMat w)
+      : kernels::PackedMatrix(w.data(), static_cast<int>(w.rows()), static_cast<int>(w.cols()),
+                              w.outerStride()) {}
 };
 
 // y = bias + a W^T (bias: w.rows() values, or nullptr for none), or y += a W^T when accumulate;
 // relu clamps the result at 0. a (m, k) and y (m, n) row-major with any row stride. Same sums
-// as matmul_nt in depth order; never allocates.
+// as matmul_nt in depth order; never allocates. Runs the CPU's kernel (kernels::active_isa).
 void gemm_packed(ConstMat a, const PackedMatrix& w, const float* bias, OutMat y,
                  bool accumulate = false, bool relu = false);
 

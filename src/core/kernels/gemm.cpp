@@ -1,0 +1,107 @@
+// Kernel choice and weight packing. The choice is made once: PackedMatrix layouts depend on it.
+#include "gohome/kernels/gemm.hpp"
+
+#include <cstdlib>
+#include <new>
+#include <stdexcept>
+#include <string>
+
+#include "gohome/errors.hpp"
+
+namespace gohome::kernels {
+
+namespace {
+
+int width_of(Isa isa) {
+  switch (isa) {
+    case Isa::Avx512: return 16;
+    case Isa::Avx2Fma: return 8;
+    default: return 4;
+  }
+}
+
+Isa choose_isa() {
+  const char* forced = std::getenv("GOHOME_KERNEL");
+  if (forced && *forced) {
+    const std::string f(forced);
+    Isa isa;
+    if (f == "generic") isa = Isa::Generic;
+    else if (f == "avx2") isa = Isa::Avx2Fma;
+    else if (f == "avx512") isa = Isa::Avx512;
+    else throw ConfigError("GOHOME_KERNEL=" + f + ": expected generic, avx2 or avx512");
+    if (!cpu_supports(isa))
+      throw ConfigError("GOHOME_KERNEL=" + f + ": this CPU lacks the instructions of that kernel");
+    return isa;
+  }
+  if (cpu_supports(Isa::Avx512)) return Isa::Avx512;
+  if (cpu_supports(Isa::Avx2Fma)) return Isa::Avx2Fma;
+  return Isa::Generic;
+}
+
+}  // namespace
+
+bool cpu_supports(Isa isa) {
+#if defined(__x86_64__) || defined(__i386__)
+  switch (isa) {
+    case Isa::Avx512:
+      return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+             __builtin_cpu_supports("fma");
+    case Isa::Avx2Fma:
+      return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    default:
+      return true;
+  }
+#else
+  return isa == Isa::Generic;
+#endif
+}
+
+Isa active_isa() {
+  static const Isa isa = choose_isa();
+  return isa;
+}
+
+const char* isa_name(Isa isa) {
+  switch (isa) {
+    case Isa::Avx512: return "avx512";
+    case Isa::Avx2Fma: return "avx2";
+    default: return "generic";
+  }
+}
+
+int panel_width() { return width_of(active_isa()); }
+
+PackedMatrix::PackedMatrix(const float* w, int n, int k, std::ptrdiff_t ldw, int width)
+    : rows_(n), depth_(k), width_(width > 0 ? width : panel_width()) {
+  if (width_ != 4 && width_ != 8 && width_ != 16)
+    throw ConfigError("PackedMatrix: panel width " + std::to_string(width_) + " is not 4, 8 or 16");
+  panels_ = (rows_ + width_ - 1) / width_;
+  const size_t count = static_cast<size_t>(panels_) * depth_ * width_;
+  constexpr std::align_val_t kAlign{64};
+  float* data = static_cast<float*>(::operator new[](std::max<size_t>(1, count) * sizeof(float), kAlign));
+  std::shared_ptr<const float> owner(data, [](const float* p) {
+    ::operator delete[](const_cast<float*>(p), std::align_val_t{64});
+  });
+  for (size_t i = 0; i < count; ++i) data[i] = 0.0f;
+  for (int o = 0; o < rows_; ++o)
+    for (int j = 0; j < depth_; ++j)
+      data[(static_cast<size_t>(o / width_) * depth_ + j) * width_ + o % width_] = w[o * ldw + j];
+  storage_ = std::move(owner);
+}
+
+void gemm(const float* a, std::ptrdiff_t lda, std::ptrdiff_t m, const PackedMatrix& w,
+          const float* bias, float* y, std::ptrdiff_t ldy, bool accumulate, bool relu) {
+  if (m == 0 || w.rows() == 0) return;
+  const GemmArgs g{a, lda, m, w.depth(), w.data(), w.panels(), bias, y, ldy, w.rows(), accumulate, relu};
+  static const Isa isa = active_isa();
+  if (w.width() != width_of(isa))
+    throw ConfigError("gemm: weights packed for panel width " + std::to_string(w.width()) +
+                      ", the " + isa_name(isa) + " kernel reads " + std::to_string(width_of(isa)));
+  switch (isa) {
+    case Isa::Avx512: gemm_avx512(g); break;
+    case Isa::Avx2Fma: gemm_avx2(g); break;
+    default: gemm_generic(g); break;
+  }
+}
+
+}  // namespace gohome::kernels

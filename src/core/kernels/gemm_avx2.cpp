@@ -1,0 +1,39 @@
+// The AVX2+FMA kernel (8 floats per panel). Built with -mavx2 -mfma for this file only; called
+// only where the CPU has both (gemm.cpp).
+#include "gohome/kernels/gemm.hpp"
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+
+namespace {
+struct Simd {
+  using V = __m256;
+  static constexpr int kWidth = 8;
+  static constexpr int kAccumulators = 12;  // of 16 ymm registers
+  static V zero() { return _mm256_setzero_ps(); }
+  static V set1(float x) { return _mm256_set1_ps(x); }
+  static V load(const float* p) { return _mm256_load_ps(p); }
+  static V fma(V a, V b, V c) { return _mm256_fmadd_ps(a, b, c); }
+  static V max(V a, V b) { return _mm256_max_ps(a, b); }
+  static __m256i mask(int n) {
+    return _mm256_cmpgt_epi32(_mm256_set1_epi32(n), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+  }
+  static V load_cols(const float* p, int n) {
+    return n == kWidth ? _mm256_loadu_ps(p) : _mm256_maskload_ps(p, mask(n));
+  }
+  static void store_cols(float* p, V v, int n) {
+    if (n == kWidth) _mm256_storeu_ps(p, v);
+    else _mm256_maskstore_ps(p, mask(n), v);
+  }
+};
+}  // namespace
+
+#define GOHOME_GEMM_ENTRY gemm_avx2
+#include "gemm_tile.inc"
+
+#else
+#include "gohome/errors.hpp"
+void gohome::kernels::gemm_avx2(const GemmArgs&) {
+  throw ConfigError("gemm_avx2: not built for this architecture");
+}
+#endif
