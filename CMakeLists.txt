@@ -54,19 +54,25 @@ if(GOHOME_NATIVE)
 endif()
 target_compile_definitions(gohome_core PUBLIC $<$<CONFIG:Release>:EIGEN_NO_DEBUG>)
 
+# ---- scene generator and geodesy (tests, demo, bench, training smoke data; never inference) --
+file(GLOB GOHOME_SIM_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/sim/*.cpp)
+add_library(gohome_sim ${GOHOME_SIM_SOURCES})
+target_link_libraries(gohome_sim PUBLIC gohome_core)
+target_compile_options(gohome_sim PRIVATE -Wall -Wextra)
+
 # ---- command-line tools of the core (demo-scene, bench) ------------------------------------
 file(GLOB GOHOME_BENCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*.cpp)
 foreach(src ${GOHOME_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} gohome_core)
+  target_link_libraries(${name} gohome_sim)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src/tools)  # cli.hpp
 endforeach()
 file(GLOB GOHOME_TOOL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/tools/*.cpp)
 foreach(src ${GOHOME_TOOL_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} gohome_core)
+  target_link_libraries(${name} gohome_sim)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src/tools)  # cli.hpp
 endforeach()
 
@@ -83,7 +89,7 @@ if(GOHOME_BUILD_TESTS)
   foreach(src ${GOHOME_CORE_TESTS})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
-    target_link_libraries(${name} gohome_core GTest::gtest GTest::gtest_main Threads::Threads)
+    target_link_libraries(${name} gohome_sim GTest::gtest GTest::gtest_main Threads::Threads)
     target_compile_definitions(${name} PRIVATE GOHOME_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     # One ctest entry per executable; gtest XML for catkin_test_results.
     add_test(NAME ${name} COMMAND ${name} --gtest_output=xml:${CMAKE_BINARY_DIR}/test_results/gohome/gtest-${name}.xml)

@@ -25,7 +25,7 @@
 #include "gohome/model.hpp"
 #include "gohome/predictor.hpp"
 #include "gohome/sampler.hpp"
-#include "gohome/synthetic.hpp"
+#include "gohome/sim/synthetic.hpp"
 #include "gohome/weights.hpp"
 
 #include "cli.hpp"

@@ -5,7 +5,7 @@ find_package(pybind11 CONFIG QUIET)
 file(GLOB GOHOME_PY_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/python/*.cpp)
 if(pybind11_FOUND AND GOHOME_PY_SOURCES)
   pybind11_add_module(_core ${GOHOME_PY_SOURCES})
-  target_link_libraries(_core PRIVATE gohome_core)
+  target_link_libraries(_core PRIVATE gohome_sim)  # synthetic scenes are bound too
   set_target_properties(_core PROPERTIES
     LIBRARY_OUTPUT_DIRECTORY ${PROJECT_SOURCE_DIR}/training/gohome_training)
 elseif(NOT pybind11_FOUND)

@@ -23,7 +23,7 @@
 #include "gohome/predictor.hpp"
 #include "gohome/sampler.hpp"
 #include "gohome/scene.hpp"
-#include "gohome/synthetic.hpp"
+#include "gohome/sim/synthetic.hpp"
 #include "gohome/weights.hpp"
 
 namespace py = pybind11;

@@ -7,7 +7,7 @@
 #include <string>
 
 #include "gohome/errors.hpp"
-#include "gohome/synthetic.hpp"
+#include "gohome/sim/synthetic.hpp"
 
 #include "cli.hpp"
 

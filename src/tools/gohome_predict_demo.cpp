@@ -14,7 +14,7 @@
 #include "gohome/featurizer.hpp"
 #include "gohome/model.hpp"
 #include "gohome/predictor.hpp"
-#include "gohome/synthetic.hpp"
+#include "gohome/sim/synthetic.hpp"
 #include "gohome/weights.hpp"
 
 #include "cli.hpp"

@@ -13,7 +13,7 @@
 #include "gohome/lane_graph.hpp"
 #include "gohome/model.hpp"
 #include "gohome/predictor.hpp"
-#include "gohome/synthetic.hpp"
+#include "gohome/sim/synthetic.hpp"
 #include "gohome/weights.hpp"
 
 namespace {

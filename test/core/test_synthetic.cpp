@@ -12,8 +12,8 @@
 #include <unistd.h>
 
 #include "gohome/errors.hpp"
-#include "gohome/geo.hpp"
-#include "gohome/synthetic.hpp"
+#include "gohome/sim/geo.hpp"
+#include "gohome/sim/synthetic.hpp"
 
 namespace gs = gohome::synthetic;
 namespace geo = gohome::geo;

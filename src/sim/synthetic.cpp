@@ -1,4 +1,4 @@
-#include "gohome/synthetic.hpp"
+#include "gohome/sim/synthetic.hpp"
 
 #include <algorithm>
 #include <array>
@@ -12,7 +12,7 @@
 #include <unordered_map>
 
 #include "gohome/errors.hpp"
-#include "gohome/geo.hpp"
+#include "gohome/sim/geo.hpp"
 
 namespace gohome::synthetic {
 namespace {

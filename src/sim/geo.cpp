@@ -1,4 +1,4 @@
-#include "gohome/geo.hpp"
+#include "gohome/sim/geo.hpp"
 
 #include <array>
 #include <cmath>
