@@ -1,0 +1,167 @@
+// The lane graph and the featurizer: a scene as model inputs.
+#include <algorithm>
+#include <cstdint>
+#include <cstring>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "convert.hpp"
+
+namespace gohome::python {
+
+using namespace gohome;
+
+void bind_map(py::module_& m) {
+  // ---- lane graph ------------------------------------------------------------------------
+  py::class_<LanePiece>(m, "LanePiece")
+      .def_readonly("lanelet_id", &LanePiece::lanelet_id)
+      .def_readonly("piece_index", &LanePiece::piece_index)
+      .def_readonly("num_pieces", &LanePiece::num_pieces)
+      .def_readonly("length", &LanePiece::length)
+      .def_property_readonly("points", [](const LanePiece& p) { return matrix_to_np(p.points); })
+      .def_property_readonly("tangents", [](const LanePiece& p) { return matrix_to_np(p.tangents); })
+      .def_property_readonly("widths", [](const LanePiece& p) { return vector_to_np(p.widths); })
+      .def_property_readonly("polygon", [](const LanePiece& p) { return polyline_to_np(p.polygon); })
+      .def_property_readonly("relations", [](const LanePiece& p) {
+        py::list out;
+        for (const auto& r : p.relations) out.append(py::cast(r));
+        return out;
+      })
+      .def_property_readonly("cell_xy", [](const LanePiece& p) { return matrix_to_np(p.cell_xy); })
+      .def_property_readonly("cell_heading", [](const LanePiece& p) { return vector_to_np(p.cell_heading); })
+      .def_property_readonly("cell_curvature", [](const LanePiece& p) { return vector_to_np(p.cell_curvature); })
+      .def_property_readonly("cell_occupancy", [](const LanePiece& p) { return vector_to_np(p.cell_occupancy); });
+
+  py::class_<LaneGraph>(m, "LaneGraph")
+      .def(py::init<>())
+      .def_static("build", &LaneGraph::build, py::arg("lanelets"), py::arg("config"))
+      .def_property_readonly("num_pieces", [](const LaneGraph& g) { return g.pieces().size(); })
+      .def("__len__", [](const LaneGraph& g) { return g.pieces().size(); })
+      .def("piece", [](const LaneGraph& g, int i) -> const LanePiece& {
+             if (i < 0 || i >= static_cast<int>(g.pieces().size()))
+               throw py::index_error("piece " + std::to_string(i) + " out of range");
+             return g.pieces()[i];
+           }, py::return_value_policy::reference_internal)
+      .def_property_readonly("warnings", &LaneGraph::warnings)
+      .def("empty", &LaneGraph::empty)
+      .def("pieces_containing", [](const LaneGraph& g, double x, double y) {
+             return g.pieces_containing(Vec2(x, y));
+           }, py::arg("x"), py::arg("y"), "Pieces whose polygon contains the world point, ascending.")
+      .def("distance_to_nearest_lane", [](const LaneGraph& g, double x, double y) {
+        return g.distance_to_nearest_lane(Vec2(x, y));
+      });
+
+  // ---- features --------------------------------------------------------------------------
+  py::class_<Features>(m, "Features")
+      .def(py::init<>())
+      .def_readonly("frame", &Features::frame)
+      .def_readonly("num_lanes", &Features::num_lanes)
+      .def_readonly("num_agents", &Features::num_agents)
+      .def_property_readonly("lane_points", [](const Features& f) {
+        const int p = static_cast<int>(f.lane_points.cols()) / kLanePointDim;
+        return rows_to_np(f.lane_points, f.num_lanes, p, kLanePointDim);
+      }, "(num_lanes, lane_points, 5)")
+      .def_property_readonly("lane_piece", [](const Features& f) {
+        std::vector<int64_t> v(f.lane_piece.begin(), f.lane_piece.begin() + f.num_lanes);
+        return vec_to_np(v);
+      })
+      .def_property_readonly("relations", [](const Features& f) { return relations_to_np(f.relations); },
+                             "[pred, succ, left, right] each (E, 2) int64 (dst, src)")
+      .def_property_readonly("agent_feats", [](const Features& f) {
+        const int th = static_cast<int>(f.agent_feats.cols()) / kAgentStepDim;
+        return rows_to_np(f.agent_feats, f.num_agents, th, kAgentStepDim);
+      }, "(num_agents, hist_steps, 6)")
+      .def_property_readonly("agent_ids", [](const Features& f) {
+        std::vector<int64_t> v(f.agent_ids.begin(), f.agent_ids.begin() + f.num_agents);
+        return vec_to_np(v);
+      })
+      .def_property_readonly("target_hist", [](const Features& f) {
+        std::vector<float> v(f.target_hist.data(), f.target_hist.data() + f.target_hist.size());
+        return vec_to_np(v);
+      });
+
+  py::class_<RasterCells>(m, "RasterCells")
+      .def_readonly("num_lanes", &RasterCells::num_lanes)
+      .def_property_readonly("geom", [](const RasterCells& c) {
+        const int rows = c.num_lanes > 0 ? static_cast<int>(c.pixel.size()) : 0;
+        return rows_to_np(c.geom, std::min<int>(rows, static_cast<int>(c.geom.rows())));
+      }, "(num_lanes*raster_cells, 6)")
+      .def_property_readonly("pixel", [](const RasterCells& c) { return vec_to_np(c.pixel); });
+
+  py::class_<Featurizer>(m, "Featurizer")
+      .def(py::init<const ModelConfig&>())
+      .def_property_readonly("config", &Featurizer::config)
+      .def("featurize", [](const Featurizer& fz, const LaneGraph& g, const std::vector<Agent>& agents,
+                           size_t target_index, double t_now) {
+             Features f;
+             fz.featurize(g, agents, target_index, t_now, f);
+             return f;
+           }, py::arg("graph"), py::arg("agents"), py::arg("target_index"), py::arg("t_now"))
+      .def("raster_cells", [](const Featurizer& fz, const LaneGraph& g, const Features& f,
+                              const std::vector<int>& lanes) {
+             RasterCells c;
+             fz.raster_cells(g, f, lanes.data(), static_cast<int>(lanes.size()), c);
+             // Trim to the requested lanes so that Python sees exactly n*raster_cells rows.
+             const size_t rows = lanes.size() * static_cast<size_t>(fz.config().raster_cells());
+             c.pixel.resize(std::min(rows, c.pixel.size()));
+             return c;
+           }, py::arg("graph"), py::arg("features"), py::arg("lanes"))
+      .def("raster_cells_for", [](const Featurizer& fz, const LaneGraph& g, const Pose2& frame,
+                                  const std::vector<int>& pieces) {
+             // Raster cells of the given pieces in the given target frame: what raster_cells()
+             // gives for a Features whose lanes are these pieces (training caches only the pieces).
+             for (size_t i = 0; i < pieces.size(); ++i)
+               if (pieces[i] < 0 || pieces[i] >= static_cast<int>(g.pieces().size()))
+                 throw InputError("raster_cells_for: piece " + std::to_string(pieces[i]) +
+                                  " at position " + std::to_string(i) + " out of range (" +
+                                  std::to_string(g.pieces().size()) + " pieces)");
+             Features f;
+             f.frame = frame;
+             f.num_lanes = static_cast<int>(pieces.size());
+             f.lane_piece = pieces;
+             std::vector<int> lanes(pieces.size());
+             for (size_t i = 0; i < lanes.size(); ++i) lanes[i] = static_cast<int>(i);
+             RasterCells c;
+             fz.raster_cells(g, f, lanes.data(), static_cast<int>(lanes.size()), c);
+             const int cells = fz.config().raster_cells();
+             const int rows = static_cast<int>(pieces.size()) * cells;
+             auto geom = rows_to_np(c.geom, rows).reshape({static_cast<py::ssize_t>(pieces.size()),
+                                                           static_cast<py::ssize_t>(cells),
+                                                           static_cast<py::ssize_t>(kCellGeomDim)});
+             std::vector<int32_t> pix(c.pixel.begin(), c.pixel.begin() + rows);
+             auto pixel = vec_to_np(pix).reshape({static_cast<py::ssize_t>(pieces.size()),
+                                                  static_cast<py::ssize_t>(cells)});
+             return py::make_tuple(geom, pixel);
+           }, py::arg("graph"), py::arg("frame"), py::arg("pieces"),
+           "(geom (n, raster_cells, 6) float32, pixel (n, raster_cells) int32)")
+      .def("pixel_index", &Featurizer::pixel_index)
+      .def("pixel_center", [](const Featurizer& fz, int i) {
+        const Vec2 c = fz.pixel_center(i);
+        return py::make_tuple(c.x(), c.y());
+      })
+      .def("state_at", [](const Featurizer& fz, const Agent& a, double t) -> py::object {
+        AgentState s;
+        if (!fz.state_at(a, t, s)) return py::none();
+        return py::cast(s);
+      })
+      .def("states_at", [](const Featurizer& fz, const Agent& a, const F64Array& times) {
+        // (n, 6): x, y, yaw, vx, vy, valid (0/1) at each time.
+        auto t = times.unchecked<1>();
+        auto out = make_array<double>({times.size(), 6});
+        auto o = out.mutable_unchecked<2>();
+        for (py::ssize_t i = 0; i < times.size(); ++i) {
+          AgentState s;
+          const bool ok = fz.state_at(a, t(i), s);
+          o(i, 0) = ok ? s.x : 0.0;
+          o(i, 1) = ok ? s.y : 0.0;
+          o(i, 2) = ok ? s.yaw : 0.0;
+          o(i, 3) = ok ? s.vx : 0.0;
+          o(i, 4) = ok ? s.vy : 0.0;
+          o(i, 5) = ok ? 1.0 : 0.0;
+        }
+        return out;
+      }, py::arg("agent"), py::arg("times"));
+}
+
+}  // namespace gohome::python
