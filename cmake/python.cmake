@@ -1,4 +1,4 @@
-# Python bindings of the core (owned by the training issue). The extension module is written into
+# Python bindings of the core. The extension module is written into
 # training/gohome_training/ so that the editable install in .venv imports it.
 find_package(Python3 COMPONENTS Interpreter Development QUIET)
 find_package(pybind11 CONFIG QUIET)

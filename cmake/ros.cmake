@@ -1,4 +1,4 @@
-# ROS 1 parts of the package (owned by the ROS issue): catkin_package(), messages, the
+# ROS 1 parts of the package: catkin_package(), messages, the
 # predictor nodelet, LCM mirror and tools. Included from CMakeLists.txt before the core targets
 # (gohome_core is referenced by name; CMake resolves it when generating).
 find_package(catkin REQUIRED COMPONENTS
@@ -19,7 +19,7 @@ catkin_package(
 )
 
 # ---- LCM: C++ (headers) and Python types generated from lcm_types/ at build time ------------
-# lcm.pc needs glib-2.0, which liblcm-dev does not pull in (PLATFORM pitfall 3): find by hand.
+# lcm.pc needs glib-2.0, which liblcm-dev does not pull in, so pkg-config fails: find by hand.
 find_path(LCM_INCLUDE_DIR lcm/lcm-cpp.hpp)
 find_library(LCM_LIBRARY lcm)
 find_program(LCM_GEN lcm-gen)

@@ -1,4 +1,4 @@
-# ROS tests (owned by the ROS issue): gtest of the ROS-side helpers and the rostests, all
+# ROS tests: gtest of the ROS-side helpers and the rostests, all
 # registered with ctest (catkin's add_rostest/catkin_add_gtest add ctest entries).
 find_package(rostest REQUIRED)
 
@@ -19,7 +19,8 @@ add_custom_command(OUTPUT ${GOHOME_TEST_WEIGHTS}
   COMMENT "random weights for the rostests")
 set(GOHOME_TEST_INPUTS ${GOHOME_TEST_WEIGHTS})
 
-# Each rostest uses its own LCM port (PLATFORM pitfall 8) and --no-bond nodelet loads (pitfall 6).
+# Each rostest uses its own LCM port (tests on one multicast group and port see each other's
+# messages) and --no-bond nodelet loads (a bonded loader can abort the manager at teardown).
 # predict_rate: the timer mode; lcm_subscriber: scripts/lcm_example_subscriber.py on a live predictor.
 set(GOHOME_ROSTEST_DEPS gohome_ros predictor_node gohome_lcm_types)
 foreach(t nodelet_and_node bad_input lcm_mirror predict_rate lcm_subscriber)

@@ -11,7 +11,7 @@
   <arg name="predictions_topic" default=""/>
   <arg name="map_frame" default="" doc="expected map frame (config: the map message's frame)"/>
   <arg name="lcm_url" default="" doc="empty: lcm_url of the config"/>
-  <arg name="bond" default="true" doc="false in tests (PLATFORM pitfall 6)"/>
+  <arg name="bond" default="true" doc="false in tests: a bonded loader can abort the nodelet manager at teardown"/>
   <arg name="extra_config" default="" doc="a second yaml loaded over the config (tests)"/>
 
   <arg name="bond_flag" value="$(eval '' if bond else '--no-bond')"/>

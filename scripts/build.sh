@@ -6,7 +6,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 export PATH="/usr/bin:$PATH"   # Debian's python for catkin (see scripts/env.sh)
 ws="${GOHOME_WS:-.ws}"   # another workspace dir (e.g. .ws-ros) for parallel work; env.sh uses .ws
-mkdir -p "$ws/src" "$ws/devel/lib/python3/dist-packages"   # PLATFORM pitfall 5
+mkdir -p "$ws/src" "$ws/devel/lib/python3/dist-packages"   # before catkin's first configure, or Python rostests get an empty PYTHONPATH
 [ -L "$ws/src/gohome" ] || ln -sfn "$root" "$ws/src/gohome"
 jobs="${GOHOME_JOBS:-$(nproc)}"
 # catkin_make gives the devel space (setup.bash) that roslaunch/rostest need.

@@ -15,7 +15,7 @@ golden="$root/test/ros/golden/regression.json"
 "$root/scripts/build.sh"
 # shellcheck disable=SC1091
 source "$root/scripts/env.sh"
-export ROS_HOME="${ROS_HOME:-$(mktemp -d)}"   # PLATFORM pitfall 7
+export ROS_HOME="${ROS_HOME:-$(mktemp -d)}"   # rostest logs and rospack cache, out of $HOME
 data="$root/.ws/devel/share/gohome/test_data"
 log="$(mktemp)"
 backup="$(mktemp)"

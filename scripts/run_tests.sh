@@ -5,7 +5,7 @@ set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # shellcheck disable=SC1091
 source "$root/scripts/env.sh"
-export ROS_HOME="${ROS_HOME:-$(mktemp -d)}"   # rostest logs and rospack cache (PLATFORM pitfall 7)
+export ROS_HOME="${ROS_HOME:-$(mktemp -d)}"   # rostest logs and rospack cache, out of $HOME
 status=0
 
 echo "=== ctest (gtest + rostest) ==="

@@ -10,7 +10,7 @@ APT_PACKAGES=(
   # build tools and math
   build-essential cmake ninja-build pkg-config libeigen3-dev libgtest-dev libbenchmark-dev
   nlohmann-json3-dev libpugixml-dev pybind11-dev python3-dev python3-venv
-  # ROS 1 as packaged by Debian (see ../shared/PLATFORM.md)
+  # ROS 1 as packaged by Debian 12 itself (no ROS apt repository is needed)
   catkin libroscpp-dev libnodeletlib-dev libnodelet-dev libnodeletlib-tools pluginlib-dev
   libtf2-ros-dev libtf2-geometry-msgs-dev libgeometry-msgs-dev ros-geometry-msgs libstd-msgs-dev ros-std-msgs
   ros-message-generation ros-message-runtime librostest-dev python3-rostest python3-roslaunch

@@ -61,9 +61,14 @@ class Featurizer {
   Vec2 pixel_center(int index) const;  // target frame
   // The agent's state at time t (interpolated as in the spec); false if not available.
   // A valid sample within 1 ms is returned as is (the closest one); otherwise the nearest valid
-  // samples before and after t, at most 2*dt apart, are interpolated (yaw on the shorter arc).
-  // history must be sorted by t.
+  // samples before and after t, at most max_interpolation_gap() apart, are interpolated (yaw on
+  // the shorter arc). history must be sorted by t.
   bool state_at(const Agent& agent, double t, AgentState& out) const;
+  // Widest gap between two samples that state_at() interpolates across (s): 2*dt.
+  static double max_interpolation_gap(const ModelConfig& cfg);
+  // How much history before t_now featurize() can read (s): the history steps plus one
+  // interpolation gap before the first. Track buffers keep at least this much.
+  static double history_needed(const ModelConfig& cfg);
 
  private:
   ModelConfig cfg_;

@@ -24,9 +24,4 @@ struct Heatmap {
   void reset(const HeatmapGeometry& g);  // sizes values once; clears only the previous support
 };
 
-// Weighted average of heatmaps with identical geometry (the paper's ensembling). Weights are
-// normalised to sum 1. Throws InputError on mismatched geometry or non-positive total weight.
-void ensemble_heatmaps(const std::vector<const Heatmap*>& maps, const std::vector<double>& weights,
-                       Heatmap& out);
-
 }  // namespace gohome

@@ -12,6 +12,8 @@ namespace gohome {
 using Vec2 = Eigen::Vector2d;
 using Polyline = std::vector<Vec2>;
 
+inline constexpr double kPi = 3.14159265358979323846;
+
 struct Lanelet {
   int64_t id = 0;
   Polyline centerline;               // direction of travel; may be empty if both bounds are given

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "gohome/errors.hpp"
-#include "gohome/heatmap.hpp"
+#include "gohome/ensemble.hpp"
 
 namespace gohome {
 

@@ -13,7 +13,6 @@ namespace gohome {
 namespace {
 
 constexpr double kExactMatch = 1e-3;  // s: a sample this close to t is taken as is
-constexpr double kPi = 3.14159265358979323846;
 
 bool finite(const AgentState& s) {
   return std::isfinite(s.x) && std::isfinite(s.y) && std::isfinite(s.yaw) && std::isfinite(s.vx) &&
@@ -49,6 +48,12 @@ Vec2 Featurizer::pixel_center(int index) const {
   return HeatmapGeometry::from_config(cfg_).center(index);
 }
 
+double Featurizer::max_interpolation_gap(const ModelConfig& cfg) { return 2.0 * cfg.dt; }
+
+double Featurizer::history_needed(const ModelConfig& cfg) {
+  return (cfg.hist_steps - 1) * cfg.dt + max_interpolation_gap(cfg);
+}
+
 bool Featurizer::state_at(const Agent& agent, double t, AgentState& out) const {
   const auto& h = agent.history;
   if (h.empty() || !std::isfinite(t)) return false;
@@ -66,8 +71,8 @@ bool Featurizer::state_at(const Agent& agent, double t, AgentState& out) const {
     return true;
   }
 
-  // Interpolation between the nearest valid samples on either side, at most 2*dt apart.
-  const double max_gap = 2.0 * cfg_.dt + 1e-9;
+  // Interpolation between the nearest valid samples on either side, at most one gap apart.
+  const double max_gap = max_interpolation_gap(cfg_) + 1e-9;
   const AgentState* before = nullptr;
   for (auto it = first; it != h.begin();) {
     --it;

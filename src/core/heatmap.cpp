@@ -1,4 +1,4 @@
-// HeatmapGeometry and Heatmap::reset (ensemble_heatmaps lives in ensemble.cpp).
+// HeatmapGeometry and Heatmap::reset.
 #include "gohome/heatmap.hpp"
 
 #include <cmath>

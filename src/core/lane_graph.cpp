@@ -17,7 +17,6 @@ constexpr double kBoundSpacing = 0.5;   // resampling step of bounds when averag
 // Curvature is the heading change over [s-h, s+h] divided by its length; a window of a few
 // polyline segments keeps it stable on coarsely sampled or kinked curves.
 constexpr double kCurvatureHalfWindow = 1.0;  // m
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kMinGridCell = 10.0;         // m
 constexpr int kMaxChainLanelets = 10000;      // guards raster paths against degenerate cycles
 

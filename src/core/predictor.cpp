@@ -6,6 +6,7 @@
 #include <sstream>
 #include <utility>
 
+#include "gohome/ensemble.hpp"
 #include "gohome/errors.hpp"
 #include "gohome/fallback.hpp"
 #include "gohome/featurizer.hpp"

@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 
 #include "gohome/config.hpp"
+#include "gohome/ensemble.hpp"
 #include "gohome/errors.hpp"
 #include "gohome/fallback.hpp"
 #include "gohome/featurizer.hpp"

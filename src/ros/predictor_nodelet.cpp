@@ -10,6 +10,7 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include "gohome/errors.hpp"
+#include "gohome/featurizer.hpp"
 #include "gohome_ros/conversions.hpp"
 #include "gohome_ros/lcm_mirror.hpp"
 
@@ -70,8 +71,7 @@ void PredictorNodelet::onInit() {
 
     predictor_ = std::make_unique<gohome::Predictor>(model_paths, ensemble_weights);
     const gohome::ModelConfig& cfg = predictor_->config();
-    // The featurizer reads (hist_steps-1)*dt of history and interpolates across gaps up to 2*dt.
-    history_ = std::make_unique<TrackHistory>((cfg.hist_steps - 1 + 2) * cfg.dt, track_timeout);
+    history_ = std::make_unique<TrackHistory>(gohome::Featurizer::history_needed(cfg), track_timeout);
     std::ostringstream classes;
     for (const auto& c : cfg.classes) classes << c << ' ';
     NODELET_INFO("gohome predictor: model %s (K=%d, %d x %.2f s history, %d x %.2f s future, "

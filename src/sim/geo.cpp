@@ -3,10 +3,11 @@
 #include <array>
 #include <cmath>
 
+#include "gohome/scene.hpp"  // kPi
+
 namespace gohome::geo {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
 // WGS84
 constexpr double kA = 6378137.0;

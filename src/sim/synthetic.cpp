@@ -17,7 +17,6 @@
 namespace gohome::synthetic {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // ---- map geometry (docs/synthetic.md) ----
 constexpr double kLaneWidth = 3.5;

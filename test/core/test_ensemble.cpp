@@ -3,6 +3,7 @@
 
 #include <vector>
 
+#include "gohome/ensemble.hpp"
 #include "gohome/errors.hpp"
 #include "gohome/heatmap.hpp"
 

@@ -4,9 +4,12 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <new>
 #include <random>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "gohome/errors.hpp"
@@ -240,11 +243,14 @@ TEST(GreedySampler, RejectsUnsortedSupport) {
   EXPECT_THROW(sampler.sample(h, 2, out), gohome::InputError);
 }
 
-// Brute force on the full image: candidates are the initially non-zero pixels, scores are
-// recomputed over every pixel of the image at every step.
-// Then `steps` mean-shift steps per point: the mean of the centres of the positive pixels within r,
-// weighted by the heatmap (from the spec: every pixel of the image is tested).
-std::vector<EndPoint> reference(const Heatmap& h, double r, int k, int steps = 0) {
+// Brute force on the full image, in lockstep with the sampler's picks: candidates are the
+// initially non-zero pixels; at every step each candidate's score is recomputed over every pixel
+// of the image, the sampler's pick must be a candidate whose score is the best one (within
+// rounding: disks that cover the same pixels tie, and the sampler's incrementally updated sums
+// may order them either way), and its disk is then cleared. Returns the number of picks that
+// were ties, and fails the test on any other difference.
+int check_greedy_picks(const Heatmap& h, double r, int k, const std::vector<EndPoint>& out,
+                       const std::string& label) {
   const auto& g = h.geometry;
   std::vector<double> img(h.values.begin(), h.values.end());
   std::vector<int> cands;
@@ -255,30 +261,49 @@ std::vector<EndPoint> reference(const Heatmap& h, double r, int k, int steps = 0
     const double dy = (p / g.cols - q / g.cols) * g.resolution;
     return dx * dx + dy * dy <= r * r + 1e-9;
   };
-  std::vector<EndPoint> out;
-  for (int step = 0; step < k; ++step) {
-    int best = -1;
-    double best_score = 0;
-    for (int c : cands) {
-      double s = 0;
-      for (int q = 0; q < g.rows * g.cols; ++q)
-        if (inside(c, q)) s += img[q];
-      if (s > best_score) best_score = s, best = c;
-    }
-    if (best < 0) break;
+  auto score = [&](int c) {
+    double s = 0;
     for (int q = 0; q < g.rows * g.cols; ++q)
-      if (inside(best, q)) img[q] = 0;
-    EndPoint e;
-    e.x = cx(g, best % g.cols);
-    e.y = cy(g, best / g.cols);
-    e.mass = best_score;
-    out.push_back(e);
-  }
+      if (inside(c, q)) s += img[q];
+    return s;
+  };
+  int ties = 0, picks = 0;
   double total = 0;
-  for (auto& e : out) total += e.mass;
-  for (auto& e : out) e.probability = e.mass / total;
+  for (int step = 0; step < k; ++step) {
+    double best = 0;
+    int best_cand = -1;
+    for (int c : cands) {
+      const double s = score(c);
+      if (s > best) best = s, best_cand = c;
+    }
+    if (best_cand < 0) break;  // no mass left: the sampler must stop here too
+    EXPECT_LT(step, static_cast<int>(out.size())) << label << ": stopped at pick " << step;
+    if (step >= static_cast<int>(out.size())) return ties;
+    const int pick = g.index(out[step].x, out[step].y);
+    EXPECT_TRUE(std::find(cands.begin(), cands.end(), pick) != cands.end()) << label << " pick " << step;
+    EXPECT_DOUBLE_EQ(out[step].x, g.center(pick).x()) << label << " pick " << step;  // a pixel centre
+    EXPECT_DOUBLE_EQ(out[step].y, g.center(pick).y()) << label << " pick " << step;
+    const double tol = 1e-5 * (1 + best);
+    const double got = score(pick);
+    EXPECT_NEAR(got, best, tol) << label << " pick " << step << ": not the best disk";
+    EXPECT_NEAR(out[step].mass, got, 1e-6 * (1 + got)) << label << " pick " << step;
+    if (pick != best_cand) ++ties;
+    for (int q = 0; q < g.rows * g.cols; ++q)
+      if (inside(pick, q)) img[q] = 0;
+    total += out[step].mass;
+    ++picks;
+  }
+  EXPECT_EQ(picks, static_cast<int>(out.size())) << label << ": picks past the mass";
+  for (int i = 0; i < picks; ++i) EXPECT_NEAR(out[i].probability, out[i].mass / total, 1e-6) << label;
+  return ties;
+}
+
+// `steps` mean-shift steps from each of the given points: the mean of the centres of the
+// positive pixels within r, weighted by the heatmap (from the spec: every pixel is tested).
+std::vector<EndPoint> mean_shift(const Heatmap& h, double r, int steps, std::vector<EndPoint> ends) {
+  const auto& g = h.geometry;
   const double limit = (r / g.resolution) * (r / g.resolution) + 1e-9;
-  for (auto& e : out)
+  for (auto& e : ends)
     for (int step = 0; step < steps; ++step) {
       double w = 0, wx = 0, wy = 0;
       for (int q = 0; q < g.rows * g.cols; ++q) {
@@ -290,7 +315,7 @@ std::vector<EndPoint> reference(const Heatmap& h, double r, int k, int steps = 0
       e.x = wx / w;
       e.y = wy / w;
     }
-  return out;
+  return ends;
 }
 
 TEST(GreedySampler, MatchesBruteForceOnRandomSparseHeatmaps) {
@@ -299,7 +324,8 @@ TEST(GreedySampler, MatchesBruteForceOnRandomSparseHeatmaps) {
   GreedySampler sampler(1.8);  // one sampler for every case: buffers must be restored
   GreedySampler sampler_r1(1.0);
   GreedySampler shift(1.8, 1), shift_r1(1.0, 3);
-  std::vector<EndPoint> out;
+  std::vector<EndPoint> out, shifted;
+  int ties = 0, picks = 0;
   for (int trial = 0; trial < 30; ++trial) {
     Heatmap h;
     h.reset(g);
@@ -323,20 +349,26 @@ TEST(GreedySampler, MatchesBruteForceOnRandomSparseHeatmaps) {
     h.support = pix;
 
     const int k = 1 + trial % 8;
-    for (auto* s : {&sampler, &sampler_r1, &shift, &shift_r1}) {
-      const auto ref = reference(h, s->radius(), k, s->mean_shift_steps());
-      const int n = s->sample(h, k, out);
-      ASSERT_EQ(n, static_cast<int>(ref.size())) << "trial " << trial << " r " << s->radius();
-      // Disk centres are exact; means are sums taken in another order.
-      const double tol = s->mean_shift_steps() > 0 ? 1e-9 : 0.0;
-      for (int i = 0; i < n; ++i) {
-        EXPECT_NEAR(out[i].x, ref[i].x, tol) << "trial " << trial << " pick " << i;
-        EXPECT_NEAR(out[i].y, ref[i].y, tol) << "trial " << trial << " pick " << i;
-        EXPECT_NEAR(out[i].mass, ref[i].mass, 1e-6 * (1 + ref[i].mass));
-        EXPECT_NEAR(out[i].probability, ref[i].probability, 1e-6);
+    for (auto [plain, with_shift] : {std::pair{&sampler, &shift}, std::pair{&sampler_r1, &shift_r1}}) {
+      const std::string label = "trial " + std::to_string(trial) + " r " + std::to_string(plain->radius());
+      const int n = plain->sample(h, k, out);
+      ASSERT_EQ(n, static_cast<int>(out.size()));
+      ties += check_greedy_picks(h, plain->radius(), k, out, label);
+      picks += n;
+      // The mean-shift sampler makes the same picks, then moves them (sums in another order).
+      const int m = with_shift->sample(h, k, shifted);
+      ASSERT_EQ(m, n) << label;
+      const auto ref = mean_shift(h, plain->radius(), with_shift->mean_shift_steps(), out);
+      for (int i = 0; i < m; ++i) {
+        EXPECT_NEAR(shifted[i].x, ref[i].x, 1e-9) << label << " pick " << i;
+        EXPECT_NEAR(shifted[i].y, ref[i].y, 1e-9) << label << " pick " << i;
+        EXPECT_EQ(shifted[i].mass, out[i].mass) << label << " pick " << i;
+        EXPECT_EQ(shifted[i].probability, out[i].probability) << label << " pick " << i;
       }
     }
   }
+  std::printf("%d picks checked, %d of them between tied disks\n", picks, ties);
+  EXPECT_GT(picks, 100);
 }
 
 TEST(GreedySampler, RepeatedCallsAreIndependent) {

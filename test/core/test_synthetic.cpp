@@ -23,10 +23,9 @@ using gohome::Lanelet;
 using gohome::Polyline;
 using gohome::Scene;
 using gohome::Vec2;
+using gohome::kPi;
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 double wrap(double a) { return std::remainder(a, 2 * kPi); }
 
