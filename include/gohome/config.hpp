@@ -15,6 +15,8 @@ constexpr int kAgentStepDim = 6;   // x, y, speed, cos(yaw), sin(yaw), valid
 constexpr int kTargetStepDim = 3;  // x, y, valid
 constexpr int kCellGeomDim = 6;    // x, y, cos(heading), sin(heading), curvature, occupancy
 constexpr int kNumRelations = 4;   // pred, succ, left, right
+// Names of the relations in their order (Relation in lane_graph.hpp, weight names graph*.{name}).
+inline constexpr const char* kRelationNames[kNumRelations] = {"pred", "succ", "left", "right"};
 
 struct ModelConfig {
   int format_version = kFormatVersion;

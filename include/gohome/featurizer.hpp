@@ -16,6 +16,9 @@ namespace gohome {
 
 using RowMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
+// A track sample this close to a requested time (s) is taken as is, without interpolation.
+inline constexpr double kTimeMatchTolerance = 1e-3;
+
 struct Features {
   Pose2 frame;  // target frame in the world
   int num_lanes = 0;

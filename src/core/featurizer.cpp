@@ -12,7 +12,6 @@
 namespace gohome {
 namespace {
 
-constexpr double kExactMatch = 1e-3;  // s: a sample this close to t is taken as is
 
 bool finite(const AgentState& s) {
   return std::isfinite(s.x) && std::isfinite(s.y) && std::isfinite(s.yaw) && std::isfinite(s.vx) &&
@@ -58,12 +57,12 @@ bool Featurizer::state_at(const Agent& agent, double t, AgentState& out) const {
   const auto& h = agent.history;
   if (h.empty() || !std::isfinite(t)) return false;
   const auto by_time = [](const AgentState& s, double v) { return s.t < v; };
-  const auto first = std::lower_bound(h.begin(), h.end(), t - kExactMatch, by_time);
+  const auto first = std::lower_bound(h.begin(), h.end(), t - kTimeMatchTolerance, by_time);
 
   // Exact match: the closest valid sample within 1 ms.
   auto best = h.end();
   auto after_window = first;
-  for (; after_window != h.end() && after_window->t <= t + kExactMatch; ++after_window)
+  for (; after_window != h.end() && after_window->t <= t + kTimeMatchTolerance; ++after_window)
     if (after_window->valid && (best == h.end() || std::abs(after_window->t - t) < std::abs(best->t - t)))
       best = after_window;
   if (best != h.end()) {

@@ -389,13 +389,12 @@ void GraphScratch::reserve(int max_nodes, int channels) {
 }
 
 GraphConv GraphConv::load(const TensorMap& t, const std::string& prefix, int channels) {
-  static const char* kNames[kNumRelations] = {"pred", "succ", "left", "right"};
   GraphConv g;
   g.weight.resize(channels, (1 + kNumRelations) * channels);
   g.weight.leftCols(channels) = matrix_param(t, prefix + ".self.weight", channels, channels);
   for (int r = 0; r < kNumRelations; ++r)
     g.weight.middleCols((1 + r) * channels, channels) =
-        matrix_param(t, prefix + "." + kNames[r] + ".weight", channels, channels);
+        matrix_param(t, prefix + "." + kRelationNames[r] + ".weight", channels, channels);
   g.bias = vector_param(t, prefix + ".self.bias", channels);
   g.norm = LayerNorm::load(t, prefix + ".norm", channels);
   g.packed = PackedMatrix(g.weight);
@@ -404,7 +403,6 @@ GraphConv GraphConv::load(const TensorMap& t, const std::string& prefix, int cha
 
 void GraphConv::apply(ConstMat f, const RelationLists& relations, OutMat y,
                       GraphScratch& s) const {
-  static const char* kNames[kNumRelations] = {"pred", "succ", "left", "right"};
   const Index n = f.rows(), c = f.cols();
   if (n == 0) return;
   auto agg = s.agg.topRows(n);
@@ -413,7 +411,7 @@ void GraphConv::apply(ConstMat f, const RelationLists& relations, OutMat y,
   for (int r = 0; r < kNumRelations; ++r) {
     for (const auto& [dst, src] : relations[r]) {
       if (dst < 0 || dst >= n || src < 0 || src >= n)
-        throw InputError(std::string("graph relation '") + kNames[r] + "': pair (" +
+        throw InputError(std::string("graph relation '") + kRelationNames[r] + "': pair (" +
                          std::to_string(dst) + ", " + std::to_string(src) +
                          ") outside the " + std::to_string(n) + " lanes");
       agg.block(dst, (1 + r) * c, 1, c) += f.row(src);

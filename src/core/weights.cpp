@@ -59,7 +59,7 @@ void add_graph(std::vector<TensorSpec>& v, const std::string& p, int64_t c) {
   for (int i = 0; i < 4; ++i) {
     const std::string q = p + "." + std::to_string(i);
     add_linear(v, q + ".self", c, c);
-    for (const char* r : {"pred", "succ", "left", "right"}) add(v, q + "." + r + ".weight", {c, c});
+    for (const char* r : kRelationNames) add(v, q + "." + r + ".weight", {c, c});
     add(v, q + ".norm.weight", {c});
     add(v, q + ".norm.bias", {c});
   }

@@ -16,7 +16,36 @@ void bind_model(py::module_& m) {
   // ---- heatmap, sampler ------------------------------------------------------------------
   py::class_<HeatmapGeometry>(m, "HeatmapGeometry")
       .def(py::init<>())
+      .def(py::init([](int rows, int cols, double resolution, double origin_x, double origin_y) {
+             return HeatmapGeometry{rows, cols, resolution, origin_x, origin_y};
+           }), py::arg("rows"), py::arg("cols"), py::arg("resolution"), py::arg("origin_x"),
+           py::arg("origin_y"))
       .def_static("from_config", &HeatmapGeometry::from_config)
+      .def_property_readonly("pixels", [](const HeatmapGeometry& g) { return g.rows * g.cols; })
+      .def("centers", [](const HeatmapGeometry& g) {
+        // (rows*cols, 2) float64 pixel centres, in flat index order.
+        const int n = g.rows * g.cols;
+        auto a = make_array<double>({n, 2});
+        auto v = a.mutable_unchecked<2>();
+        for (int i = 0; i < n; ++i) {
+          const Vec2 c = g.center(i);
+          v(i, 0) = c.x();
+          v(i, 1) = c.y();
+        }
+        return a;
+      })
+      .def("__eq__", &HeatmapGeometry::operator==)
+      .def("__repr__", [](const HeatmapGeometry& g) {
+        return "HeatmapGeometry(rows=" + std::to_string(g.rows) + ", cols=" + std::to_string(g.cols) +
+               ", resolution=" + std::to_string(g.resolution) + ", origin_x=" + std::to_string(g.origin_x) +
+               ", origin_y=" + std::to_string(g.origin_y) + ")";
+      })
+      .def(py::pickle(
+          [](const HeatmapGeometry& g) { return py::make_tuple(g.rows, g.cols, g.resolution, g.origin_x, g.origin_y); },
+          [](const py::tuple& t) {
+            return HeatmapGeometry{t[0].cast<int>(), t[1].cast<int>(), t[2].cast<double>(),
+                                   t[3].cast<double>(), t[4].cast<double>()};
+          }))
       .def_readwrite("rows", &HeatmapGeometry::rows)
       .def_readwrite("cols", &HeatmapGeometry::cols)
       .def_readwrite("resolution", &HeatmapGeometry::resolution)

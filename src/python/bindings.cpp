@@ -21,6 +21,10 @@ PYBIND11_MODULE(_core, m) {
   m.attr("TARGET_STEP_DIM") = kTargetStepDim;
   m.attr("CELL_GEOM_DIM") = kCellGeomDim;
   m.attr("NUM_RELATIONS") = kNumRelations;
+  py::tuple relation_names(kNumRelations);
+  for (int r = 0; r < kNumRelations; ++r) relation_names[r] = kRelationNames[r];
+  m.attr("RELATION_NAMES") = relation_names;
+  m.attr("TIME_MATCH_TOLERANCE") = kTimeMatchTolerance;
 
   bind_scene(m);
   bind_map(m);

@@ -4,10 +4,10 @@ from typing import List
 
 import numpy as np
 
-from gohome_training.modules.gohome import HeatmapGrid
+from gohome_training._core import HeatmapGeometry
 
 
-def reference_greedy_sample(heatmap: np.ndarray, grid: HeatmapGrid, k: int, radius: float,
+def reference_greedy_sample(heatmap: np.ndarray, grid: HeatmapGeometry, k: int, radius: float,
                             mean_shift_steps: int = 0) -> List[dict]:
     """The MissRate greedy sampler of the spec, in numpy (an independent reference for tests only).
 

@@ -4,7 +4,7 @@ import pytest
 import torch
 
 from gohome_training.losses import focal_loss, gaussian_target, lane_bce
-from gohome_training.modules.gohome import HeatmapGrid
+from gohome_training._core import HeatmapGeometry
 
 
 def test_focal_loss_three_pixels_by_hand():
@@ -21,7 +21,7 @@ def test_focal_loss_three_pixels_by_hand():
 
 
 def test_focal_loss_lower_for_peaked_than_flat():
-    grid = HeatmapGrid(rows=32, cols=32, resolution=0.5, origin_x=-8.0, origin_y=-8.0)
+    grid = HeatmapGeometry(rows=32, cols=32, resolution=0.5, origin_x=-8.0, origin_y=-8.0)
     centers = torch.as_tensor(grid.centers(), dtype=torch.float32)
     gt = torch.tensor([10 * 32 + 17])
     target = gaussian_target(gt, grid, 1.0, centers)
@@ -36,7 +36,7 @@ def test_focal_loss_lower_for_peaked_than_flat():
 
 
 def test_gaussian_target_sigma_and_outside():
-    grid = HeatmapGrid(rows=8, cols=8, resolution=0.5, origin_x=-2.0, origin_y=-2.0)
+    grid = HeatmapGeometry(rows=8, cols=8, resolution=0.5, origin_x=-2.0, origin_y=-2.0)
     centers = torch.as_tensor(grid.centers(), dtype=torch.float32)
     y = gaussian_target(torch.tensor([4 * 8 + 4, -1]), grid, 1.0, centers)
     # the pixel two columns away is 1 m from the peak: exp(-1/2)
@@ -66,7 +66,7 @@ def _random_sparse_heatmap(gen, batch, pixels, support):
 @pytest.mark.parametrize("sigma", [0.4, 1.0, 2.5])
 def test_gaussian_window_holds_the_whole_target(sigma):
     from gohome_training.losses import gaussian_window
-    grid = HeatmapGrid(rows=96, cols=80, resolution=0.5, origin_x=-20.0, origin_y=-24.0)
+    grid = HeatmapGeometry(rows=96, cols=80, resolution=0.5, origin_x=-20.0, origin_y=-24.0)
     centers = torch.as_tensor(grid.centers(), dtype=torch.float32)
     # corners and edges (clipped windows), the middle, and a ground truth outside the heatmap
     gt = torch.tensor([0, grid.cols - 1, grid.pixels - 1, 50 * grid.cols + 40, 3 * grid.cols + 70,
@@ -82,7 +82,7 @@ def test_gaussian_window_holds_the_whole_target(sigma):
 def test_sparse_focal_loss_equals_dense(seed):
     from gohome_training.losses import focal_loss_sparse, gaussian_window
     gen = torch.Generator().manual_seed(seed)
-    grid = HeatmapGrid(rows=120, cols=100, resolution=0.5, origin_x=-25.0, origin_y=-30.0)
+    grid = HeatmapGeometry(rows=120, cols=100, resolution=0.5, origin_x=-25.0, origin_y=-30.0)
     centers = torch.as_tensor(grid.centers(), dtype=torch.float32)
     b = 5
     index, values = _random_sparse_heatmap(gen, b, grid.pixels, support=3000)
@@ -102,7 +102,7 @@ def test_sparse_focal_loss_equals_dense(seed):
 
 def test_sparse_focal_loss_empty_heatmap():
     from gohome_training.losses import focal_loss_sparse, gaussian_window
-    grid = HeatmapGrid(rows=64, cols=64, resolution=0.5, origin_x=-16.0, origin_y=-16.0)
+    grid = HeatmapGeometry(rows=64, cols=64, resolution=0.5, origin_x=-16.0, origin_y=-16.0)
     centers = torch.as_tensor(grid.centers(), dtype=torch.float32)
     gt = torch.tensor([1000, -1])
     t_index, t_values = gaussian_window(gt, grid, 1.0, centers)

@@ -1,14 +1,15 @@
+import json
+
 import numpy as np
 import torch
 
 from gohome_training.data import collate
-from gohome_training.modules.gohome import GOHOME
+from gohome_training.modules.gohome import GOHOME, raster_cols, raster_rows
 
 
 def random_item(rng, cfg, n_lanes, n_agents):
     p, th = cfg["lane_points"], cfg["hist_steps"]
-    hw = int(cfg["raster_length"] / cfg["raster_resolution"] + 0.5) * int(
-        cfg["raster_width"] / cfg["raster_resolution"] + 0.5)
+    hw = raster_rows(cfg) * raster_cols(cfg)
     rel = []
     for _ in range(4):
         e = rng.integers(0, n_lanes, size=(2 * n_lanes, 2))
@@ -131,3 +132,26 @@ def test_packed_lanes_give_every_row_the_unpacked_value(small_cfg):
     torch.testing.assert_close(out["agent_enc"], agent_enc, rtol=0, atol=1e-6)
     torch.testing.assert_close(out["graph1"], graph1.view_as(out["graph1"]), rtol=0, atol=1e-6)
     assert not torch.equal(out["lane_enc"][0, 5], out["lane_enc"][0, 0])  # padding is not a copy
+
+
+def test_python_constants_are_the_cores():
+    """Facts the C++ core owns reach Python through the bindings: if one were restated in Python
+    and drifted, this fails."""
+    from gohome_training import _core
+    from gohome_training.datasets import samples
+    from gohome_training.layers import graph
+    from gohome_training.modules import gohome
+
+    assert samples.TIME_TOL == _core.TIME_MATCH_TOLERANCE == 1e-3
+    assert graph.RELATIONS == tuple(_core.RELATION_NAMES) == ("pred", "succ", "left", "right")
+    assert len(graph.RELATIONS) == _core.NUM_RELATIONS
+    assert (gohome.LANE_POINT_DIM, gohome.AGENT_STEP_DIM, gohome.TARGET_STEP_DIM, gohome.CELL_GEOM_DIM) == (
+        _core.LANE_POINT_DIM, _core.AGENT_STEP_DIM, _core.TARGET_STEP_DIM, _core.CELL_GEOM_DIM)
+    cfg = dict(json.loads(_core.ModelConfig().to_json()))
+    model = gohome.GOHOME(cfg)
+    core_cfg = _core.ModelConfig.from_json(json.dumps(cfg))
+    assert model.grid == _core.HeatmapGeometry.from_config(core_cfg)
+    assert (model.h, model.w) == (core_cfg.raster_rows, core_cfg.raster_cols)
+    # The torch model's weight names are the core's expected tensors, shapes included.
+    expected = {name: list(shape) for name, shape in _core.expected_tensors(core_cfg)}
+    assert {k: list(v.shape) for k, v in model.state_dict().items()} == expected

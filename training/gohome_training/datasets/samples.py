@@ -21,10 +21,11 @@ from typing import Dict, Iterable, List, Optional
 
 import numpy as np
 
+from .. import _core
 from .scene import Sample, Scenario, Track
 
 VEHICLE_CLASSES = frozenset({"vehicle", "bus", "truck", "motorcycle"})
-TIME_TOL = 1e-3  # s: a sample matches a time within 1 ms
+TIME_TOL = _core.TIME_MATCH_TOLERANCE  # s: a sample matches a time within 1 ms
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,9 @@ from typing import Sequence
 import torch
 from torch import nn
 
-RELATIONS = ("pred", "succ", "left", "right")  # the order of Features.relations
+from .. import _core
+
+RELATIONS = tuple(_core.RELATION_NAMES)  # the order of Features.relations
 
 
 class GraphConv(nn.Module):

@@ -27,7 +27,7 @@ from typing import Dict, Mapping, Tuple
 import torch
 import torch.nn.functional as F
 
-from ..modules.gohome import HeatmapGrid
+from .. import _core
 
 DEFAULT_HEATMAP_SIGMA = 1.0  # metres
 FOCAL_EPS = 1e-6
@@ -35,7 +35,7 @@ FOCAL_EPS = 1e-6
 GAUSSIAN_ZERO_EXPONENT = 105.0
 
 
-def gaussian_target(gt_pixel: torch.Tensor, grid: HeatmapGrid, sigma: float,
+def gaussian_target(gt_pixel: torch.Tensor, grid: _core.HeatmapGeometry, sigma: float,
                     centers: torch.Tensor) -> torch.Tensor:
     """gt_pixel (B,) int64 flat index (-1 outside); centers (P, 2). Returns Y (B, P)."""
     row = gt_pixel.clamp(min=0) // grid.cols
@@ -51,7 +51,7 @@ def gaussian_target(gt_pixel: torch.Tensor, grid: HeatmapGrid, sigma: float,
     return y
 
 
-def gaussian_window(gt_pixel: torch.Tensor, grid: HeatmapGrid, sigma: float,
+def gaussian_window(gt_pixel: torch.Tensor, grid: _core.HeatmapGeometry, sigma: float,
                     centers: torch.Tensor) -> Tuple[torch.Tensor, torch.Tensor]:
     """The pixels where gaussian_target can be non-zero, with its values there (the same float32
     arithmetic, so the same numbers). Returns flat indices sample*P + pixel (ascending) and Y."""
@@ -139,7 +139,7 @@ def trajectory_loss(pred: torch.Tensor, gt: torch.Tensor) -> torch.Tensor:
 
 
 class GohomeLoss(torch.nn.Module):
-    def __init__(self, grid: HeatmapGrid, sigma: float = DEFAULT_HEATMAP_SIGMA,
+    def __init__(self, grid: _core.HeatmapGeometry, sigma: float = DEFAULT_HEATMAP_SIGMA,
                  lane_weight: float = 1e-2, traj_weight: float = 1.0):
         super().__init__()
         self.grid = grid

@@ -1,3 +1,3 @@
-from .gohome import GOHOME, HeatmapGrid, greedy_sample
+from .gohome import GOHOME, greedy_sample, heatmap_geometry
 
-__all__ = ["GOHOME", "HeatmapGrid", "greedy_sample"]
+__all__ = ["GOHOME", "greedy_sample", "heatmap_geometry"]

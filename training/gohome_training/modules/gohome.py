@@ -7,7 +7,6 @@ safetensors names, so `state_dict()` is what gohome-export writes.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Dict, List, Mapping, Optional, Sequence
 
 import numpy as np
@@ -38,39 +37,10 @@ def raster_cols(cfg: Mapping) -> int:
     return int(_core_config(cfg).raster_cols)
 
 
-@dataclass(frozen=True)
-class HeatmapGrid:
-    """Heatmap geometry (target frame): row along +y, column along +x, flat index row*cols+col."""
-
-    rows: int
-    cols: int
-    resolution: float
-    origin_x: float
-    origin_y: float
-
-    @staticmethod
-    def from_config(cfg: Mapping) -> "HeatmapGrid":
-        return HeatmapGrid(int(cfg["heatmap_rows"]), int(cfg["heatmap_cols"]),
-                           float(cfg["heatmap_resolution"]), float(cfg["heatmap_origin_x"]),
-                           float(cfg["heatmap_origin_y"]))
-
-    @property
-    def pixels(self) -> int:
-        return self.rows * self.cols
-
-    def centers(self) -> np.ndarray:
-        """(rows*cols, 2) pixel centres, float64."""
-        col = np.arange(self.cols)
-        row = np.arange(self.rows)
-        cx = self.origin_x + (col + 0.5) * self.resolution
-        cy = self.origin_y + (row + 0.5) * self.resolution
-        xx, yy = np.meshgrid(cx, cy)  # (rows, cols)
-        return np.stack([xx.ravel(), yy.ravel()], axis=1)
-
-    def center(self, index: int) -> np.ndarray:
-        row, col = divmod(int(index), self.cols)
-        return np.array([self.origin_x + (col + 0.5) * self.resolution,
-                         self.origin_y + (row + 0.5) * self.resolution])
+def heatmap_geometry(cfg: Mapping) -> "_core.HeatmapGeometry":
+    """The C++ core's HeatmapGeometry of a config: rows along +y, columns along +x, flat index
+    row*cols+col, target frame (index, center, centers, pixels)."""
+    return _core.HeatmapGeometry.from_config(_core_config(cfg))
 
 
 def pack_rows(mask: torch.Tensor):
@@ -109,7 +79,7 @@ class GOHOME(nn.Module):
         self.top_k = int(cfg["top_k"])
         self.future_steps = int(cfg["future_steps"])
         self.scale = float(cfg["feature_scale"])
-        self.grid = HeatmapGrid.from_config(cfg)
+        self.grid = heatmap_geometry(cfg)
 
         self.lane_enc = SequenceEncoder(LANE_POINT_DIM, c)
         self.traj_enc = SequenceEncoder(AGENT_STEP_DIM, c)
@@ -273,20 +243,16 @@ class GOHOME(nn.Module):
 
 
 # ---------------------------------------------------------------------------------------------
-def greedy_sample(heatmap: np.ndarray, grid: HeatmapGrid, k: int, radius: float,
+def greedy_sample(heatmap: np.ndarray, grid: "_core.HeatmapGeometry", k: int, radius: float,
                   mean_shift_steps: int) -> List[dict]:
     """The MissRate greedy sampler: the C++ core's GreedySampler (one implementation for training,
     evaluation and the vehicle), with its mean-shift steps (a model's `sampler_mean_shift_steps`).
     heatmap: (rows*cols,) values. Returns at most k dicts {index, x, y, mass, probability}, target
     frame; index is the pixel holding (x, y)."""
-    from .. import _core
-    geo = _core.HeatmapGeometry()
-    geo.rows, geo.cols, geo.resolution = grid.rows, grid.cols, grid.resolution
-    geo.origin_x, geo.origin_y = grid.origin_x, grid.origin_y
     values = np.ascontiguousarray(np.asarray(heatmap, dtype=np.float32).reshape(-1))
     sampler = _core.GreedySampler(float(radius), int(mean_shift_steps))
-    ends = sampler.sample(_core.Heatmap.from_dense(geo, values), int(k))
-    return [dict(index=int(geo.index(e.x, e.y)), x=float(e.x), y=float(e.y), mass=float(e.mass),
+    ends = sampler.sample(_core.Heatmap.from_dense(grid, values), int(k))
+    return [dict(index=int(grid.index(e.x, e.y)), x=float(e.x), y=float(e.y), mass=float(e.mass),
                  probability=float(e.probability)) for e in ends]
 
 
