@@ -63,7 +63,7 @@ def timed_run(cfg_args, nproc=1):
 def before_variant(args, workdir):
     """The former path, in this process: SampleDataset with every lane's cells, one worker."""
     import torch
-    from gohome_training.core import model_config
+    from gohome_training.featurizer import model_config
     from gohome_training.data import SampleDataset, enumerate_samples
     from gohome_training.datasets.splits import load_split
     from gohome_training.train import load_config, run

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gohome_training.core import model_config
+from gohome_training.featurizer import model_config
 from gohome_training.data import enumerate_samples
 from gohome_training.datasets.geometry import lanelet_polygon, points_in_polygon
 from gohome_training.datasets.registry import read_source_file

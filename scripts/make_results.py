@@ -184,7 +184,7 @@ def error_sources(weights: Path, parts: Dict[str, object], windows: int) -> List
     and the share of the heatmap's mass within the miss threshold of it."""
     import torch
     from gohome_training import _core
-    from gohome_training.core import to_core_config
+    from gohome_training.featurizer import to_core_config
     from gohome_training.data import collate
     from gohome_training.export import load_weights
     from gohome_training.feature_cache import cells_for_top_lanes, evenly_spaced_indices

@@ -1,7 +1,7 @@
 // pybind11 module gohome_training._core: the C++ core as training, export and evaluation see it.
 // One file per domain (bind_scene, bind_map, bind_model, bind_predictor, bind_sim); the
 // conversions they share are in convert.hpp. The single scene-record conversion on the Python
-// side lives in training/gohome_training/core.py.
+// side lives in training/gohome_training/featurizer.py.
 #include "convert.hpp"
 
 using namespace gohome;

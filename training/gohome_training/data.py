@@ -19,7 +19,7 @@ import numpy as np
 import torch
 
 from . import _core
-from .core import Featurizer, scenario_from_core
+from .featurizer import Featurizer, scenario_from_core
 from .datasets.scene import Sample, Scenario
 
 # ---- sources ---------------------------------------------------------------------------------

@@ -27,7 +27,7 @@ import numpy as np
 import torch
 
 from . import _core
-from .core import Featurizer, model_config
+from .featurizer import Featurizer, model_config
 from .data import collate, enumerate_samples, load_source
 from .datasets.scene import Sample, Scenario
 from .modules.gohome import GOHOME, model_end_points

@@ -31,7 +31,7 @@ import numpy as np
 import torch
 
 from . import _core
-from .core import Featurizer, to_core_config, to_core_lanelets
+from .featurizer import Featurizer, to_core_config, to_core_lanelets
 from .datasets.registry import SourceFile, read_source_file
 from .datasets.scene import Lanelet
 
@@ -453,7 +453,7 @@ def default_cache_dir() -> Path:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """gohome-cache: build the feature cache of a training config's data (samples.cache_dir, or
     $GOHOME_CACHE_DIR, or ~/.cache/gohome/features), where it is missing or stale."""
-    from .core import model_config
+    from .featurizer import model_config
     from .data import source_files
     from .train import load_config
     ap = argparse.ArgumentParser(prog="gohome-cache", description=main.__doc__)

@@ -67,12 +67,12 @@ class CppBackend:
     def __init__(self, weights: Sequence[Path], ensemble_weights: Sequence[float]):
         try:
             from . import _core  # built with -DGOHOME_BUILD_PYTHON=ON
-            from . import core
+            from . import featurizer
             _core.Predictor
         except (ImportError, AttributeError) as e:
             raise UsageError(f"--backend cpp needs the Python bindings gohome_training._core with "
                              f"Predictor ({e}); build them with -DGOHOME_BUILD_PYTHON=ON") from None
-        self._conv = core
+        self._conv = featurizer
         try:
             self.predictor = _core.Predictor([str(w) for w in weights], list(ensemble_weights))
         except Exception as e:  # WeightsError and friends from the core
@@ -116,7 +116,7 @@ class TorchBackend:
     def __init__(self, weights: Sequence[Path], ensemble_weights: Sequence[float]):
         try:
             import torch
-            from .core import Featurizer
+            from .featurizer import Featurizer
             from .data import collate
             from .export import load_weights
             from .modules.gohome import model_end_points

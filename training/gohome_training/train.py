@@ -37,7 +37,7 @@ import torch.distributed as dist
 import yaml
 from torch import nn
 
-from .core import model_config
+from .featurizer import model_config
 from .data import SampleDataset, collate, enumerate_samples, load_source
 from .losses import GohomeLoss
 from .modules.gohome import GOHOME, model_end_points, nearest_end_distance
@@ -169,7 +169,7 @@ class TopLaneCells:
 
     def __init__(self, dataset, cfg: Mapping):
         from . import _core
-        from .core import to_core_config
+        from .featurizer import to_core_config
         self.dataset = dataset
         self.featurizer = _core.Featurizer(to_core_config(cfg))
 

@@ -9,13 +9,13 @@ SMALL_MODEL = dict(channels=16, max_lanes=64, max_agents=16, top_k=8, mlp_hidden
 
 @pytest.fixture(scope="session")
 def small_cfg():
-    from gohome_training.core import model_config
+    from gohome_training.featurizer import model_config
     return model_config(SMALL_MODEL)
 
 
 @pytest.fixture(scope="session")
 def default_cfg():
-    from gohome_training.core import model_config
+    from gohome_training.featurizer import model_config
     return model_config({})
 
 

@@ -1,7 +1,7 @@
 """Mirroring augmentation: a reflected scene must featurize to the reflected features."""
 import numpy as np
 
-from gohome_training.core import Featurizer
+from gohome_training.featurizer import Featurizer
 from gohome_training.data import enumerate_samples
 from gohome_training.datasets.augment import MIRROR_SUFFIX, mirror_scenario, with_mirrored
 

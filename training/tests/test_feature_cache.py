@@ -11,7 +11,7 @@ import torch
 
 from conftest import SMALL_MODEL
 from gohome_training import _core
-from gohome_training.core import model_config
+from gohome_training.featurizer import model_config
 from gohome_training.data import SampleDataset, collate, enumerate_samples, source_files
 from gohome_training.datasets import DatasetError, load, splits
 from gohome_training.datasets.augment import with_mirrored

@@ -10,7 +10,7 @@ import pytest
 import torch
 
 from gohome_training import _core
-from gohome_training.core import Featurizer, to_core_config
+from gohome_training.featurizer import Featurizer, to_core_config
 from gohome_training.data import SampleDataset, collate, enumerate_samples, load_source
 from gohome_training.export import (export_weights, golden_sample, scenario_from_record,
                                     torch_reference, write_golden)

@@ -1,7 +1,7 @@
 """Dataset-neutral scene records that every reader returns.
 
 Readers (interaction.py, av2.py, commonroad.py, scenarionet.py) turn files into these; the single
-conversion to the C++ scene model lives in gohome_training.core (to_core_lanelets, to_core_agents).
+conversion to the C++ scene model lives in gohome_training.featurizer (to_core_lanelets, to_core_agents).
 World frame, metres, seconds, radians.
 """
 from __future__ import annotations
