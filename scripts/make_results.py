@@ -20,7 +20,7 @@ from typing import Dict, List, Sequence
 
 import numpy as np
 
-from gohome_training.datasets.samples import WindowSpec, enumerate_samples
+from gohome_training.datasets.samples import WindowSpec, scenario_samples
 from gohome_training.datasets.splits import (COMMONROAD_VAL_EVERY, EP0_VAL_START, commonroad_files,
                                              data_root, interaction_files, load_ep0_validation,
                                              load_split)
@@ -34,7 +34,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def predict_all(backend, scenarios, spec: WindowSpec, classes) -> Dict:
     preds = {}
     for sc in scenarios:
-        samples = enumerate_samples(sc, spec, require_future=True, classes=classes)
+        samples = scenario_samples(sc, spec, require_future=True, classes=classes)
         if not samples:
             continue
         for p in backend.predict(sc, samples):
@@ -51,7 +51,7 @@ def classify_by_motion(scenarios, spec: WindowSpec, classes, cfg, parked_speed: 
     for sc in scenarios:
         graph = _core.LaneGraph.build(core.to_core_lanelets(sc.lanelets), cfg)
         tracks = {tr.id: tr for tr in sc.tracks}
-        for s in enumerate_samples(sc, spec, require_future=True, classes=classes):
+        for s in scenario_samples(sc, spec, require_future=True, classes=classes):
             key = (sc.dataset, s.sample_id, s.target_id)
             tr = tracks[s.target_id]
             i = int(np.argmin(np.abs(np.asarray(tr.t) - s.t_now)))
@@ -124,7 +124,7 @@ def plot_heatmaps(weights: Path, scenarios, spec: WindowSpec, classes, out: Path
     opts.return_heatmap = True
     picks = []
     for sc in scenarios:
-        samples = enumerate_samples(sc, spec, require_future=True, classes=classes)
+        samples = scenario_samples(sc, spec, require_future=True, classes=classes)
         if samples:
             picks.append((sc, samples[len(samples) // 2]))
         if len(picks) >= n:

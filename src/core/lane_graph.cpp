@@ -31,7 +31,7 @@ bool finite(const Polyline& line) {
 // between the headings of consecutive segments, each taken at the segment's midpoint; it is
 // constant before the first and after the last midpoint. On a regularly sampled circle this is
 // the exact tangent, and its slope the exact curvature.
-struct Path {
+struct ArcLengthPath {
   Polyline pts;
   std::vector<double> cum;
   std::vector<double> mid, theta;  // per segment: midpoint arc length, unwrapped heading
@@ -121,9 +121,9 @@ bool point_in_polygon(const Polyline& poly, const Vec2& p) {
 // One usable lanelet.
 struct LaneletGeom {
   const Lanelet* src = nullptr;
-  Path center;
+  ArcLengthPath center;
   bool has_bounds = false;
-  Path left, right;
+  ArcLengthPath left, right;
   int num_pieces = 1;
   int first_piece = 0;
   std::array<std::vector<int>, kNumRelations> links;  // indices into the geometry list
@@ -316,7 +316,7 @@ LaneGraph LaneGraph::build(const std::vector<Lanelet>& lanelets, const ModelConf
   const int rows = cfg.raster_rows(), cols = cfg.raster_cols();
   const double res = cfg.raster_resolution;
   const double needed = rows * res + kCurvatureHalfWindow;
-  Path path;
+  ArcLengthPath path;
   for (size_t q = 0; q < graph.pieces_.size(); ++q) {
     LanePiece& piece = graph.pieces_[q];
     const LaneletGeom& g = geoms[geom_of_piece[q]];

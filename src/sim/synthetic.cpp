@@ -444,7 +444,7 @@ std::vector<Lanelet> build_grid(int bx, int by) {
 
 // ---- agents ----
 // A polyline path with arc length, smooth vertex tangents and vertex curvature.
-struct Path {
+struct AgentPath {
   std::vector<Vec2> p, t;
   std::vector<double> s, kappa;
 
@@ -478,8 +478,8 @@ struct Path {
     tan = ((1 - f) * t[i] + f * t[i + 1]).normalized();
   }
   // The path from arc length q0 on (q0 becomes 0).
-  Path from(double q0) const {
-    Path out;
+  AgentPath from(double q0) const {
+    AgentPath out;
     Vec2 pos, tan;
     eval(q0, pos, tan);
     out.p.push_back(pos);
@@ -497,7 +497,7 @@ struct Profile {
   std::vector<double> v, t;  // per vertex; t from the agent's start
 };
 
-Profile speed_profile(const Path& path, double cruise, double v_init, double accel, double decel) {
+Profile speed_profile(const AgentPath& path, double cruise, double v_init, double accel, double decel) {
   const size_t n = path.p.size();
   Profile pr;
   pr.v.resize(n);
@@ -515,7 +515,7 @@ Profile speed_profile(const Path& path, double cruise, double v_init, double acc
 }
 
 // Arc length and speed at time tau after the start (tau within the profile).
-void profile_at(const Path& path, const Profile& pr, double tau, double& s, double& v) {
+void profile_at(const AgentPath& path, const Profile& pr, double tau, double& s, double& v) {
   const auto it = std::upper_bound(pr.t.begin(), pr.t.end(), tau);
   const size_t i = std::min(static_cast<size_t>(std::max<std::ptrdiff_t>(1, it - pr.t.begin())), pr.t.size() - 1) - 1;
   const double seg_t = pr.t[i + 1] - pr.t[i];
@@ -568,7 +568,7 @@ class AgentPlacer {
       // Start: on an entry lanelet for late starters, else anywhere (by length); of a few tries
       // the longest path, so that most agents stay for the whole duration.
       const double needed = cruise * (k_end - k_start) * opt_.dt + 10.0;
-      Path best;
+      AgentPath best;
       double best_len = -1;
       for (int tries = 0; tries < 8 && best_len < needed; ++tries) {
         size_t start;
@@ -580,7 +580,7 @@ class AgentPlacer {
           start = pick_by_length();
           s0 = rng_.uniform(0.0, length_[start]);
         }
-        const Path p = lane_path(start, s0 + needed).from(s0);
+        const AgentPath p = lane_path(start, s0 + needed).from(s0);
         if (p.length() > best_len) {
           best_len = p.length();
           best = p;
@@ -616,8 +616,8 @@ class AgentPlacer {
     const size_t start = outer_[rng_.index(outer_.size())];
     const double speed = rng_.uniform(kPedSpeedMin, kPedSpeedMax);
     const double s0 = rng_.uniform(0.0, length_[start]);
-    const Path lane = lane_path(start, s0 + speed * opt_.duration + 5.0).from(s0);
-    Path side;
+    const AgentPath lane = lane_path(start, s0 + speed * opt_.duration + 5.0).from(s0);
+    AgentPath side;
     const double offset = 0.5 * kLaneWidth + kPedestrianOffset;
     for (size_t i = 0; i < lane.p.size(); ++i) side.p.push_back(lane.p[i] - offset * left_normal(lane.t[i]));
     side.finalize();
@@ -666,8 +666,8 @@ class AgentPlacer {
   }
 
   // Centrelines of a random successor chain from lanelet `start` until `min_length` or a dead end.
-  Path lane_path(size_t start, double min_length) {
-    Path p;
+  AgentPath lane_path(size_t start, double min_length) {
+    AgentPath p;
     size_t cur = start;
     double len = 0;
     for (int hops = 0; hops < 100; ++hops) {
@@ -684,7 +684,7 @@ class AgentPlacer {
     return p;
   }
 
-  void sample(const Path& path, const Profile& pr, int k_start, int k_end, Track& tr) const {
+  void sample(const AgentPath& path, const Profile& pr, int k_start, int k_end, Track& tr) const {
     tr.k_first = k_start;
     for (int k = k_start; k <= k_end; ++k) {
       const double tau = (k - k_start) * opt_.dt;

@@ -132,7 +132,7 @@ def enumerate_samples(scenarios: Sequence[Scenario], cfg: Mapping, stride: int =
     """Training/evaluation targets of every scenario (datasets.samples rules: full history and
     future at t_now, windowed every `stride` steps unless the scenario fixes its current time).
     classes: default the model's covered classes (cfg["classes"])."""
-    from .datasets.samples import WindowSpec, enumerate_samples as scenario_samples
+    from .datasets.samples import WindowSpec, scenario_samples
     spec = WindowSpec(hist_steps=int(cfg["hist_steps"]), future_steps=int(cfg["future_steps"]),
                       stride=int(stride))
     classes = list(classes if classes is not None else cfg["classes"])

@@ -19,7 +19,7 @@ from typing import Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .datasets import DatasetError, WindowSpec, enumerate_samples, ground_truth
+from .datasets import DatasetError, WindowSpec, ground_truth, scenario_samples
 from .metrics import aggregate, target_metrics
 from .predict import HEADER, UsageError, add_input_args, load_inputs
 
@@ -87,7 +87,7 @@ def evaluate(preds: Dict[Key, Tuple[np.ndarray, np.ndarray]], scenarios, ks: Seq
     missing_pred = defaultdict(int)
     spec = WindowSpec(future_steps=T, stride=stride)
     for sc in scenarios:
-        for s in enumerate_samples(sc, spec, require_future=False):
+        for s in scenario_samples(sc, spec, require_future=False):
             key = (sc.dataset, s.sample_id, s.target_id)
             gt = ground_truth(s, T)
             if key not in preds:

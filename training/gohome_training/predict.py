@@ -19,7 +19,7 @@ from typing import Dict, Iterable, Iterator, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .datasets import FORMATS, DatasetError, WindowSpec, enumerate_samples, load
+from .datasets import FORMATS, DatasetError, WindowSpec, load, scenario_samples
 from .datasets.scene import Sample, Scenario
 
 HEADER = ["dataset", "sample_id", "track_id", "mode", "probability", "step", "x", "y"]
@@ -242,7 +242,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if report.total_dropped or report.flagged or report.notes:
             print(report.summary(), file=sys.stderr)
         spec = WindowSpec(stride=args.stride)
-        work = [(sc, enumerate_samples(sc, spec, require_future=False)) for sc in scenarios]
+        work = [(sc, scenario_samples(sc, spec, require_future=False)) for sc in scenarios]
         total = sum(len(s) for _, s in work)
         if total == 0:
             raise UsageError("no targets in the inputs")

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gohome_training.datasets import av2, enumerate_samples
+from gohome_training.datasets import av2, scenario_samples
 from gohome_training.datasets.report import DatasetError
 from gohome_training.datasets.samples import WindowSpec
 
@@ -66,15 +66,15 @@ def test_scenario_tracks_targets_and_map(tmp_path):
     assert rep.dropped["map: predecessors links to lanes outside the map or dropped"] == 1
     assert rep.dropped["map: left_neighbor_id links to lanes running the other way"] == 2
     assert rep.dropped["map: right_neighbor_id links to lanes outside the map or dropped"] == 1
-    s = enumerate_samples(sc, WindowSpec(hist_steps=50, future_steps=60))
+    s = scenario_samples(sc, WindowSpec(hist_steps=50, future_steps=60))
     assert [(x.sample_id, x.target_id) for x in s] == [("s1", 10), ("s1", 11)]
 
 
 def test_test_split_has_no_future(tmp_path):
     sc, _ = av2.read_scenario(write_scenario(tmp_path / "s2", sid="s2", steps=50))
     spec = WindowSpec(hist_steps=50, future_steps=60)
-    assert enumerate_samples(sc, spec) == []
-    assert len(enumerate_samples(sc, spec, require_future=False)) == 2
+    assert scenario_samples(sc, spec) == []
+    assert len(scenario_samples(sc, spec, require_future=False)) == 2
 
 
 def test_malformed(tmp_path):
@@ -92,9 +92,9 @@ def test_real_scenarios():
     a = need("av2/0a1e6f0a-1817-4a98-b02e-db8c9327d151/scenario_0a1e6f0a-1817-4a98-b02e-db8c9327d151.parquet")
     sc, rep = av2.read_scenario(a)
     spec = WindowSpec(hist_steps=50, future_steps=60)
-    s = enumerate_samples(sc, spec)
+    s = scenario_samples(sc, spec)
     assert sc.target_ids[0] == 138951 and len(s) == len(sc.target_ids) == 2
     assert len(sc.lanelets) > 20
     b = need("av2/0a0af725-fbc3-41de-b969-3be718f694e2/scenario_0a0af725-fbc3-41de-b969-3be718f694e2.parquet")
     sc, _ = av2.read_scenario(b)
-    assert enumerate_samples(sc, spec) == [] and len(enumerate_samples(sc, spec, require_future=False)) == 1
+    assert scenario_samples(sc, spec) == [] and len(scenario_samples(sc, spec, require_future=False)) == 1

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gohome_training.datasets import commonroad, enumerate_samples, load
+from gohome_training.datasets import commonroad, load, scenario_samples
 from gohome_training.datasets.report import DatasetError
 
 from realdata import DATA, need
@@ -57,10 +57,10 @@ def test_lanelets_and_obstacles(tmp_path, version, tag):
     assert tr.id == 7 and tr.cls == "vehicle" and (tr.length, tr.width) == (4.2, 1.9)
     np.testing.assert_allclose(tr.t[:3], [0.0, 0.2, 0.4])
     np.testing.assert_allclose(tr.vxy[0], [5 * math.cos(0.5), 5 * math.sin(0.5)])
-    s = enumerate_samples(sc)
+    s = scenario_samples(sc)
     assert [x.sample_id for x in s] == []            # 30 steps < 10 + 30
     from gohome_training.datasets import WindowSpec
-    s = enumerate_samples(sc, WindowSpec(hist_steps=5, future_steps=10, stride=10))
+    s = scenario_samples(sc, WindowSpec(hist_steps=5, future_steps=10, stride=10))
     assert [x.sample_id for x in s] == ["USA_X-1_1_T-1/7/4", "USA_X-1_1_T-1/7/14"]
 
 
@@ -77,7 +77,7 @@ def test_malformed_state_names_obstacle(tmp_path):
 def test_real_ngsim():
     folder = need("commonroad/ngsim")
     scs, rep = load("commonroad", [folder])
-    n = sum(len(enumerate_samples(sc)) for sc in scs)
+    n = sum(len(scenario_samples(sc)) for sc in scs)
     print(f"CommonRoad NGSIM: {len(scs)} scenes, {sum(len(s.tracks) for s in scs)} vehicles, {n} windows")
     assert len(scs) == 64 and 6500 <= n <= 9000          # README: about 7700
     assert sum(len(s.tracks) for s in scs) == pytest.approx(2400, rel=0.05)

@@ -4,7 +4,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gohome_training.datasets import enumerate_samples, interaction, load
+from gohome_training.datasets import interaction, load, scenario_samples
 from gohome_training.datasets.report import DatasetError
 
 from realdata import DATA, need
@@ -45,7 +45,7 @@ def test_case_file_one_scenario_per_case(tmp_path):
     scs, rep = interaction.read_cases(f)
     assert [s.name for s in scs] == ["DR_X_train/1", "DR_X_train/2"]
     assert all(s.current_time == pytest.approx(1.0) for s in scs)
-    samples = [s for sc in scs for s in enumerate_samples(sc)]
+    samples = [s for sc in scs for s in scenario_samples(sc)]
     assert [(s.sample_id, s.target_id) for s in samples] == [
         ("DR_X_train/1", 1), ("DR_X_train/1", 2), ("DR_X_train/2", 1), ("DR_X_train/2", 2)]
     assert interaction.scenario_name_of(f) == "DR_X"
@@ -59,7 +59,7 @@ def test_case_file_track_to_predict_selects_targets(tmp_path):
     f.write_text("\n".join(["case_id," + HEADER + ",track_to_predict"] + rows) + "\n")
     scs, _ = interaction.read_cases(f)
     assert scs[0].target_ids == [1, 3]
-    got = [(s.sample_id, s.target_id) for s in enumerate_samples(scs[0], require_future=False)]
+    got = [(s.sample_id, s.target_id) for s in scenario_samples(scs[0], require_future=False)]
     assert got == [("DR_X_obs/1", 1), ("DR_X_obs/1", 3)]
 
 
@@ -88,7 +88,7 @@ def test_real_recorded_ep0():
     scs, rep = load("interaction", [f])        # map found in ../../maps
     sc = scs[0]
     assert len(sc.tracks) == 47 and len(sc.lanelets) == 59
-    samples = enumerate_samples(sc)
+    samples = scenario_samples(sc)
     print(f"EP0 recorded: {len(samples)} windows of 1 s + 3 s at a 1 s stride")
     assert 600 <= len(samples) <= 720     # README: about 680
     assert samples[0].sample_id == (f"DR_USA_Intersection_EP0/vehicle_tracks_000/{samples[0].target_id}/"
@@ -98,7 +98,7 @@ def test_real_recorded_ep0():
 def test_real_cases_ep0():
     f = need("interaction/cases/DR_USA_Intersection_EP0_train.csv")
     scs, rep = load("interaction", [f])
-    samples = [s for sc in scs for s in enumerate_samples(sc)]
+    samples = [s for sc in scs for s in scenario_samples(sc)]
     print(f"EP0 cases: {len(scs)} cases, {len(samples)} fully observed vehicles")
     assert len(scs) == 176 and len(samples) == 664   # README numbers
 

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from gohome_training.datasets import WindowSpec, enumerate_samples, ground_truth
+from gohome_training.datasets import WindowSpec, ground_truth, scenario_samples
 from gohome_training.datasets.scene import Scenario, Track
 
 
@@ -21,10 +21,10 @@ def test_windows_at_stride():
     p = track(3, range(50), cls="pedestrian")   # not a vehicle
     sc = Scenario("commonroad", "scene", [], [a, b, p], dt=0.1)
     spec = WindowSpec(hist_steps=10, future_steps=20, stride=10)
-    got = [(s.sample_id, s.target_id) for s in enumerate_samples(sc, spec)]
+    got = [(s.sample_id, s.target_id) for s in scenario_samples(sc, spec)]
     assert got == [("scene/1/9", 1), ("scene/1/19", 1), ("scene/1/29", 1), ("scene/2/29", 2)]
     # without the future requirement the windows run to the last step
-    got = [s.sample_id for s in enumerate_samples(sc, spec, require_future=False)]
+    got = [s.sample_id for s in scenario_samples(sc, spec, require_future=False)]
     assert got == ["scene/1/9", "scene/1/19", "scene/1/29", "scene/2/29", "scene/1/39", "scene/2/39",
                    "scene/1/49", "scene/2/49"]
 
@@ -35,20 +35,20 @@ def test_invalid_samples_break_history():
     sc = Scenario("scenarionet", "s", [], [track(7, range(40), valid=valid)], dt=0.1)
     spec = WindowSpec(hist_steps=10, future_steps=10, stride=5)
     # candidates 9, 14, 19, 24, 29: the first two have the invalid step 5 in their history
-    assert [s.sample_id for s in enumerate_samples(sc, spec)] == ["s/7/19", "s/7/24", "s/7/29"]
+    assert [s.sample_id for s in scenario_samples(sc, spec)] == ["s/7/19", "s/7/24", "s/7/29"]
 
 
 def test_fixed_current_time_and_given_targets():
     sc = Scenario("av2", "abc", [], [track(1, range(110)), track(2, range(40, 110)), track(3, range(110))],
                   dt=0.1, current_time=4.9, target_ids=[3, 2])
-    s = enumerate_samples(sc, WindowSpec(hist_steps=50, future_steps=60))
+    s = scenario_samples(sc, WindowSpec(hist_steps=50, future_steps=60))
     assert [(x.sample_id, x.target_id, x.t_now) for x in s] == [("abc", 2, pytest.approx(4.9)),
                                                                  ("abc", 3, pytest.approx(4.9))]
 
 
 def test_ground_truth():
     sc = Scenario("commonroad", "s", [], [track(1, range(20))], dt=0.1)
-    s = enumerate_samples(sc, WindowSpec(hist_steps=5, future_steps=3, stride=100))[0]
+    s = scenario_samples(sc, WindowSpec(hist_steps=5, future_steps=3, stride=100))[0]
     assert s.t_now == pytest.approx(0.4)
     gt = ground_truth(s, 3)
     np.testing.assert_allclose(gt.xy[:, 0], [5, 6, 7])

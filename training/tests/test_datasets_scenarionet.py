@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gohome_training.datasets import enumerate_samples, load, scenarionet
+from gohome_training.datasets import load, scenarionet, scenario_samples
 from gohome_training.datasets.report import DatasetError
 
 from realdata import DATA, need
@@ -54,10 +54,10 @@ def test_reads_lanes_and_tracks(tmp_path):
     assert rep.dropped["lanes not drivable (LANE_BIKE_LANE)"] == 1
     tr = sc.tracks[0]
     assert tr.id == 8 and not tr.valid[0] and (tr.length, tr.width) == (4.0, 2.0)
-    s = enumerate_samples(sc)
+    s = scenario_samples(sc)
     assert [x.sample_id for x in s] == []                    # 39 valid steps < 40
     from gohome_training.datasets import WindowSpec
-    s = enumerate_samples(sc, WindowSpec(hist_steps=10, future_steps=10, stride=10))
+    s = scenario_samples(sc, WindowSpec(hist_steps=10, future_steps=10, stride=10))
     assert [x.sample_id for x in s] == ["abc/8/10", "abc/8/20"]   # step 0 is invalid
 
 
@@ -94,7 +94,7 @@ def test_malformed_track(tmp_path):
 
 def test_real_waymo_pickles():
     scs, rep = load("scenarionet", [need("scenarionet/waymo")])
-    n = {sc.name: len(enumerate_samples(sc)) for sc in scs}
+    n = {sc.name: len(scenario_samples(sc)) for sc in scs}
     print(f"ScenarioNet Waymo: {sum(len(s.tracks) for s in scs)} tracks, windows per scenario {n}")
     assert len(scs) == 4 and sum(len(s.tracks) for s in scs) == pytest.approx(500, rel=0.1)
     assert all(len(s.lanelets) > 50 for s in scs)

@@ -66,7 +66,7 @@ def sample_id(scenario: Scenario, track_id: int, t_now: float) -> str:
     return f"{scenario.name}/{track_id}/{step_of(t_now, scenario.dt)}"
 
 
-def enumerate_samples(scenario: Scenario, spec: WindowSpec = WindowSpec(),
+def scenario_samples(scenario: Scenario, spec: WindowSpec = WindowSpec(),
                       require_future: bool = True,
                       classes: Iterable[str] = VEHICLE_CLASSES) -> List[Sample]:
     dt = scenario.dt
