@@ -108,10 +108,12 @@ class CppBackend:
 class TorchBackend:
     """The torch model on CPU: featurize (C++ featurizer), forward, greedy sampler, completion.
     Several weights files: heatmaps averaged with the ensemble weights (as the C++ Predictor),
-    trajectories completed by the first model. A target without lanes around it gets the
-    constant velocity baseline (counted as a fallback). The C++ Predictor's other fallback rules
-    (max_lane_distance, parked_speed) are not applied: this backend is the network's reference, so
-    on such targets the two backends differ by design."""
+    trajectories completed by the first model. What surrounds the network is the core's, through
+    the bindings: a target without lanes around it gets the core's physics fallback (counted as a
+    fallback), modes the heatmap's mass cannot fill are padded with physics modes at probability
+    0, and the target frame goes back to the world with the core's Pose2. The C++ Predictor's
+    other fallback rules (max_lane_distance, parked_speed) are not applied: this backend is the
+    network's reference, so on such targets the two backends differ by design."""
 
     def __init__(self, weights: Sequence[Path], ensemble_weights: Sequence[float]):
         try:
@@ -123,7 +125,8 @@ class TorchBackend:
         except ImportError as e:
             raise UsageError(f"--backend torch needs torch, gohome_training._core and "
                              f"gohome_training.modules.gohome ({e})") from None
-        self._torch, self._collate, self._sample = torch, collate, model_end_points
+        from . import _core
+        self._torch, self._collate, self._sample, self._core = torch, collate, model_end_points, _core
         try:
             self.models = [load_weights(str(w)).eval() for w in weights]
         except Exception as e:
@@ -133,19 +136,24 @@ class TorchBackend:
         cfg = self.models[0].cfg
         self.featurizer = Featurizer(cfg)
         self.future_steps, self.dt = int(cfg["future_steps"]), float(cfg["dt"])
+        self.num_modes = int(cfg["num_modes"])
         self.fallbacks = 0
 
-    def predict(self, scenario: Scenario, samples: Sequence[Sample]) -> List[Prediction]:
-        from .baselines import constant_velocity
+    def physics_modes(self, sample: Sample, k: int) -> Tuple[np.ndarray, np.ndarray]:
+        """k modes of the core's physics fallback for the sample's target: (k, T, 2) world, (k,)."""
+        cs = self.featurizer.scenario(sample.scenario)
+        state = self.featurizer.core.state_at(cs.agents[cs.index_of[sample.target_id]], float(sample.t_now))
+        modes = self._core.physics_fallback(state, k, self.future_steps, self.dt)
+        return np.stack([m for m, _ in modes]), np.array([p for _, p in modes], float)
 
+    def predict(self, scenario: Scenario, samples: Sequence[Sample]) -> List[Prediction]:
         torch = self._torch
         out = []
         for s in samples:
             f = self.featurizer.featurize(s)
             if len(f["lane_piece"]) == 0:
                 self.fallbacks += 1
-                modes, probs = constant_velocity(s, self.future_steps, scenario.dt)
-                out.append(Prediction(s, modes, probs))
+                out.append(Prediction(s, *self.physics_modes(s, self.num_modes)))
                 continue
             batch = self._collate([f])
             with torch.no_grad():
@@ -154,11 +162,14 @@ class TorchBackend:
                 ends = self._sample(self.models[0], heat)
                 xy = torch.tensor([[[e["x"], e["y"]] for e in ends]], dtype=torch.float32).reshape(1, -1, 2)
                 local = self.models[0].complete(batch["target_hist"], xy)[0].numpy().astype(float)
-            x, y, yaw = (float(v) for v in f["frame"])
-            c, si = np.cos(yaw), np.sin(yaw)
-            world = np.stack([x + c * local[..., 0] - si * local[..., 1],
-                              y + si * local[..., 0] + c * local[..., 1]], axis=-1)
-            out.append(Prediction(s, world, np.array([e["probability"] for e in ends])))
+            frame = self._core.Pose2(*(float(v) for v in f["frame"]))
+            world = frame.to_world(local.reshape(-1, 2)).reshape(local.shape)
+            probs = np.array([e["probability"] for e in ends], float)
+            if len(ends) < self.num_modes:  # the heatmap's mass ran out, as in the C++ Predictor
+                pad, _ = self.physics_modes(s, self.num_modes - len(ends))
+                world = np.concatenate([world.reshape(-1, self.future_steps, 2), pad])
+                probs = np.concatenate([probs, np.zeros(len(pad))])
+            out.append(Prediction(s, world, probs))
         return out
 
 

@@ -161,6 +161,31 @@ def test_cpp_and_torch_backends_agree(tmp_path):
         np.testing.assert_allclose(probs, tp, atol=1e-3)
 
 
+def test_backends_share_the_cores_fallback_off_the_map(tmp_path):
+    """With the map moved 5 km away no lane is in range: both backends give the core's physics
+    fallback, counted as such, with the same modes."""
+    from dataclasses import replace
+
+    from gohome_training.data import load_source
+    from gohome_training.datasets import WindowSpec, scenario_samples
+
+    w = _tiny_weights(tmp_path)
+    sc = load_source("synthetic:scenes=1,seed=3")[0]
+    away = lambda a: None if a is None else np.asarray(a, float) + np.array([5000.0, 0.0])
+    far = replace(sc, lanelets=[replace(l, centerline=away(l.centerline), left_bound=away(l.left_bound),
+                                        right_bound=away(l.right_bound)) for l in sc.lanelets])
+    samples = scenario_samples(far, WindowSpec(stride=20), require_future=False)[:5]
+    assert samples
+    cpp = predict.CppBackend([w], [])
+    torch_backend = predict.TorchBackend([w], [])
+    a, b = cpp.predict(far, samples), torch_backend.predict(far, samples)
+    assert cpp.fallbacks == torch_backend.fallbacks == len(samples)
+    for pa, pb in zip(a, b):
+        assert pa.modes.shape == pb.modes.shape == (6, 30, 2)
+        np.testing.assert_allclose(pa.modes, pb.modes, atol=1e-9)
+        np.testing.assert_allclose(pa.probs, pb.probs, atol=1e-12)
+
+
 def test_ensemble_of_identical_models_equals_one(tmp_path):
     w = _tiny_weights(tmp_path)
     cases = write_layout(tmp_path)
