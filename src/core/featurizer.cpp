@@ -100,6 +100,155 @@ bool Featurizer::state_at(const Agent& agent, double t, AgentState& out) const {
   return true;
 }
 
+namespace {
+
+// Fixed-size buffers of a Features, sized once for the config's maxima.
+void reserve_features(const ModelConfig& cfg, const LaneGraph& graph, Features& out) {
+  const int P = cfg.lane_points, Th = cfg.hist_steps;
+  if (out.lane_points.rows() != cfg.max_lanes || out.lane_points.cols() != P * kLanePointDim)
+    out.lane_points.resize(cfg.max_lanes, P * kLanePointDim);
+  if (out.agent_feats.rows() != cfg.max_agents || out.agent_feats.cols() != Th * kAgentStepDim)
+    out.agent_feats.resize(cfg.max_agents, Th * kAgentStepDim);
+  if (out.target_hist.size() != Th * kTargetStepDim) out.target_hist.resize(Th * kTargetStepDim);
+  const size_t max_ranked = static_cast<size_t>(std::max(cfg.max_lanes, cfg.max_agents));
+  if (out.scratch.ranked.capacity() < max_ranked) out.scratch.ranked.reserve(max_ranked);
+  if (out.scratch.slot_of.capacity() < static_cast<size_t>(cfg.max_lanes)) out.scratch.slot_of.reserve(cfg.max_lanes);
+  if (out.scratch.candidates.capacity() < graph.pieces().size()) out.scratch.candidates.reserve(graph.pieces().size());
+  if (out.lane_piece.capacity() < static_cast<size_t>(cfg.max_lanes)) out.lane_piece.reserve(cfg.max_lanes);
+  if (out.agent_ids.capacity() < static_cast<size_t>(cfg.max_agents)) out.agent_ids.reserve(cfg.max_agents);
+  // Up to 8 neighbours per lane and relation before a list grows (once).
+  for (auto& r : out.relations)
+    if (r.capacity() < static_cast<size_t>(cfg.max_lanes) * 8) r.reserve(static_cast<size_t>(cfg.max_lanes) * 8);
+}
+
+// The target frame and the input square around it.
+struct TargetFrame {
+  Pose2 pose;
+  double co, si, half;
+  TargetFrame(const Pose2& p, double input_range)
+      : pose(p), co(std::cos(p.yaw)), si(std::sin(p.yaw)), half(0.5 * input_range) {}
+  void local(double wx, double wy, double& lx, double& ly) const {
+    const double dx = wx - pose.x, dy = wy - pose.y;
+    lx = co * dx + si * dy;
+    ly = -si * dx + co * dy;
+  }
+  bool inside(double lx, double ly) const { return std::abs(lx) <= half && std::abs(ly) <= half; }
+};
+
+// Lanes: the pieces with a resampled point inside the square, nearest first, as lane_points.
+void select_lanes(const ModelConfig& cfg, const LaneGraph& graph, const TargetFrame& tf, Features& out) {
+  const int P = cfg.lane_points;
+  const double s = cfg.feature_scale;
+  auto& ranked = out.scratch.ranked;
+  ranked.clear();
+  graph.pieces_near(Vec2(tf.pose.x, tf.pose.y), tf.half * (std::abs(tf.co) + std::abs(tf.si)),
+                    out.scratch.candidates);
+  for (int q : out.scratch.candidates) {
+    const auto& pts = graph.pieces()[q].points;
+    bool inside = false;
+    double best2 = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < P; ++k) {
+      double lx, ly;
+      tf.local(pts(k, 0), pts(k, 1), lx, ly);
+      inside = inside || tf.inside(lx, ly);
+      best2 = std::min(best2, lx * lx + ly * ly);
+    }
+    if (inside) push_bounded(ranked, static_cast<size_t>(cfg.max_lanes), {std::sqrt(best2), q});
+  }
+  std::sort_heap(ranked.begin(), ranked.end());
+  out.num_lanes = static_cast<int>(ranked.size());
+  out.lane_piece.clear();
+  for (int l = 0; l < out.num_lanes; ++l) {
+    const int q = ranked[l].second;
+    out.lane_piece.push_back(q);
+    const LanePiece& piece = graph.pieces()[q];
+    float* row = out.lane_points.row(l).data();
+    for (int k = 0; k < P; ++k) {
+      double lx, ly;
+      tf.local(piece.points(k, 0), piece.points(k, 1), lx, ly);
+      const double tx = piece.tangents(k, 0), ty = piece.tangents(k, 1);
+      float* v = row + k * kLanePointDim;
+      v[0] = static_cast<float>(lx * s);
+      v[1] = static_cast<float>(ly * s);
+      v[2] = static_cast<float>(tf.co * tx + tf.si * ty);
+      v[3] = static_cast<float>(-tf.si * tx + tf.co * ty);
+      v[4] = static_cast<float>(piece.widths[k] * s);
+    }
+  }
+}
+
+// Relations between the kept lanes: the graph's piece relations whose both ends were kept.
+void lane_relations(const LaneGraph& graph, Features& out) {
+  auto& slot_of = out.scratch.slot_of;  // (piece, lane slot), sorted by piece
+  slot_of.clear();
+  for (int l = 0; l < out.num_lanes; ++l) slot_of.emplace_back(out.lane_piece[l], l);
+  std::sort(slot_of.begin(), slot_of.end());
+  for (int r = 0; r < kNumRelations; ++r) {
+    auto& pairs = out.relations[r];
+    pairs.clear();
+    for (int dst = 0; dst < out.num_lanes; ++dst)
+      for (int src_piece : graph.pieces()[out.lane_piece[dst]].relations[r]) {
+        const auto it = std::lower_bound(slot_of.begin(), slot_of.end(), std::make_pair(src_piece, -1));
+        if (it != slot_of.end() && it->first == src_piece) pairs.emplace_back(dst, it->second);
+      }
+  }
+}
+
+// One agent's history, sampled at t_now - (Th-1-k) dt, as agent_feats row `slot`.
+void write_agent(const Featurizer& fz, const TargetFrame& tf, double t_now, const Agent& a, int slot,
+                 Features& out) {
+  const ModelConfig& cfg = fz.config();
+  const int Th = cfg.hist_steps;
+  const double s = cfg.feature_scale;
+  float* row = out.agent_feats.row(slot).data();
+  for (int k = 0; k < Th; ++k) {
+    float* v = row + k * kAgentStepDim;
+    AgentState st;
+    if (fz.state_at(a, t_now - (Th - 1 - k) * cfg.dt, st) && finite(st)) {
+      double lx, ly;
+      tf.local(st.x, st.y, lx, ly);
+      const double yaw_rel = st.yaw - tf.pose.yaw;
+      v[0] = static_cast<float>(lx * s);
+      v[1] = static_cast<float>(ly * s);
+      v[2] = static_cast<float>(std::hypot(st.vx, st.vy) * s);
+      v[3] = static_cast<float>(std::cos(yaw_rel));
+      v[4] = static_cast<float>(std::sin(yaw_rel));
+      v[5] = 1.0f;
+    } else {
+      std::fill_n(v, kAgentStepDim, 0.0f);
+    }
+  }
+}
+
+// Agents: the target, then the nearest others with a valid, finite state inside the square.
+void select_agents(const Featurizer& fz, const TargetFrame& tf, const std::vector<Agent>& agents,
+                   size_t target_index, double t_now, Features& out) {
+  const ModelConfig& cfg = fz.config();
+  out.agent_ids.clear();
+  out.agent_ids.push_back(agents[target_index].id);
+  write_agent(fz, tf, t_now, agents[target_index], 0, out);
+  auto& ranked = out.scratch.ranked;
+  ranked.clear();
+  for (size_t j = 0; j < agents.size(); ++j) {
+    if (j == target_index) continue;
+    AgentState st;
+    if (!fz.state_at(agents[j], t_now, st) || !finite(st)) continue;
+    double lx, ly;
+    tf.local(st.x, st.y, lx, ly);
+    if (!tf.inside(lx, ly)) continue;
+    push_bounded(ranked, static_cast<size_t>(cfg.max_agents - 1), {std::hypot(lx, ly), static_cast<int>(j)});
+  }
+  std::sort_heap(ranked.begin(), ranked.end());
+  for (const auto& [dist, j] : ranked) {
+    (void)dist;
+    write_agent(fz, tf, t_now, agents[j], static_cast<int>(out.agent_ids.size()), out);
+    out.agent_ids.push_back(agents[j].id);
+  }
+  out.num_agents = static_cast<int>(out.agent_ids.size());
+}
+
+}  // namespace
+
 void Featurizer::featurize(const LaneGraph& graph, const std::vector<Agent>& agents, size_t target_index,
                            double t_now, Features& out) const {
   const ModelConfig& cfg = cfg_;
@@ -116,127 +265,14 @@ void Featurizer::featurize(const LaneGraph& graph, const std::vector<Agent>& age
                          graph.pieces()[0].cell_xy.rows() != cfg.raster_cells()))
     throw InputError("featurize: lane graph was built with another lane_points/raster config");
 
-  const int P = cfg.lane_points, Th = cfg.hist_steps;
-  // Fixed-size buffers, sized once.
-  if (out.lane_points.rows() != cfg.max_lanes || out.lane_points.cols() != P * kLanePointDim)
-    out.lane_points.resize(cfg.max_lanes, P * kLanePointDim);
-  if (out.agent_feats.rows() != cfg.max_agents || out.agent_feats.cols() != Th * kAgentStepDim)
-    out.agent_feats.resize(cfg.max_agents, Th * kAgentStepDim);
-  if (out.target_hist.size() != Th * kTargetStepDim) out.target_hist.resize(Th * kTargetStepDim);
-  const size_t max_ranked = static_cast<size_t>(std::max(cfg.max_lanes, cfg.max_agents));
-  if (out.scratch.ranked.capacity() < max_ranked) out.scratch.ranked.reserve(max_ranked);
-  if (out.scratch.slot_of.capacity() < static_cast<size_t>(cfg.max_lanes)) out.scratch.slot_of.reserve(cfg.max_lanes);
-  if (out.scratch.candidates.capacity() < graph.pieces().size()) out.scratch.candidates.reserve(graph.pieces().size());
-  if (out.lane_piece.capacity() < static_cast<size_t>(cfg.max_lanes)) out.lane_piece.reserve(cfg.max_lanes);
-  if (out.agent_ids.capacity() < static_cast<size_t>(cfg.max_agents)) out.agent_ids.reserve(cfg.max_agents);
-  // Up to 8 neighbours per lane and relation before a list grows (once).
-  for (auto& r : out.relations)
-    if (r.capacity() < static_cast<size_t>(cfg.max_lanes) * 8) r.reserve(static_cast<size_t>(cfg.max_lanes) * 8);
-
+  reserve_features(cfg, graph, out);
   out.frame = Pose2{now.x, now.y, now.yaw};
-  const Pose2& frame = out.frame;
-  const double co = std::cos(frame.yaw), si = std::sin(frame.yaw);
-  const double half = 0.5 * cfg.input_range;
-  const double s = cfg.feature_scale;
-  auto local = [&](double wx, double wy, double& lx, double& ly) {
-    const double dx = wx - frame.x, dy = wy - frame.y;
-    lx = co * dx + si * dy;
-    ly = -si * dx + co * dy;
-  };
-
-  // ---- lanes: pieces with a point inside the square, nearest first.
-  auto& ranked = out.scratch.ranked;
-  ranked.clear();
-  graph.pieces_near(Vec2(frame.x, frame.y), half * (std::abs(co) + std::abs(si)), out.scratch.candidates);
-  for (int q : out.scratch.candidates) {
-    const auto& pts = graph.pieces()[q].points;
-    bool inside = false;
-    double best2 = std::numeric_limits<double>::infinity();
-    for (int k = 0; k < P; ++k) {
-      double lx, ly;
-      local(pts(k, 0), pts(k, 1), lx, ly);
-      inside = inside || (std::abs(lx) <= half && std::abs(ly) <= half);
-      best2 = std::min(best2, lx * lx + ly * ly);
-    }
-    if (inside) push_bounded(ranked, static_cast<size_t>(cfg.max_lanes), {std::sqrt(best2), q});
-  }
-  std::sort_heap(ranked.begin(), ranked.end());
-  out.num_lanes = static_cast<int>(ranked.size());
-  out.lane_piece.clear();
-  auto& slot_of = out.scratch.slot_of;
-  slot_of.clear();
-  for (int l = 0; l < out.num_lanes; ++l) {
-    const int q = ranked[l].second;
-    out.lane_piece.push_back(q);
-    slot_of.emplace_back(q, l);
-    const LanePiece& piece = graph.pieces()[q];
-    float* row = out.lane_points.row(l).data();
-    for (int k = 0; k < P; ++k) {
-      double lx, ly;
-      local(piece.points(k, 0), piece.points(k, 1), lx, ly);
-      const double tx = piece.tangents(k, 0), ty = piece.tangents(k, 1);
-      float* v = row + k * kLanePointDim;
-      v[0] = static_cast<float>(lx * s);
-      v[1] = static_cast<float>(ly * s);
-      v[2] = static_cast<float>(co * tx + si * ty);
-      v[3] = static_cast<float>(-si * tx + co * ty);
-      v[4] = static_cast<float>(piece.widths[k] * s);
-    }
-  }
-  std::sort(slot_of.begin(), slot_of.end());
-  for (int r = 0; r < kNumRelations; ++r) {
-    auto& pairs = out.relations[r];
-    pairs.clear();
-    for (int dst = 0; dst < out.num_lanes; ++dst)
-      for (int src_piece : graph.pieces()[out.lane_piece[dst]].relations[r]) {
-        const auto it = std::lower_bound(slot_of.begin(), slot_of.end(), std::make_pair(src_piece, -1));
-        if (it != slot_of.end() && it->first == src_piece) pairs.emplace_back(dst, it->second);
-      }
-  }
-
-  // ---- agents: the target, then the nearest others with a valid, finite state inside the square.
-  auto write_agent = [&](int slot, const Agent& a) {
-    float* row = out.agent_feats.row(slot).data();
-    for (int k = 0; k < Th; ++k) {
-      float* v = row + k * kAgentStepDim;
-      AgentState st;
-      if (state_at(a, t_now - (Th - 1 - k) * cfg.dt, st) && finite(st)) {
-        double lx, ly;
-        local(st.x, st.y, lx, ly);
-        const double yaw_rel = st.yaw - frame.yaw;
-        v[0] = static_cast<float>(lx * s);
-        v[1] = static_cast<float>(ly * s);
-        v[2] = static_cast<float>(std::hypot(st.vx, st.vy) * s);
-        v[3] = static_cast<float>(std::cos(yaw_rel));
-        v[4] = static_cast<float>(std::sin(yaw_rel));
-        v[5] = 1.0f;
-      } else {
-        std::fill_n(v, kAgentStepDim, 0.0f);
-      }
-    }
-  };
-  out.agent_ids.clear();
-  out.agent_ids.push_back(target.id);
-  write_agent(0, target);
-  ranked.clear();
-  for (size_t j = 0; j < agents.size(); ++j) {
-    if (j == target_index) continue;
-    AgentState st;
-    if (!state_at(agents[j], t_now, st) || !finite(st)) continue;
-    double lx, ly;
-    local(st.x, st.y, lx, ly);
-    if (std::abs(lx) > half || std::abs(ly) > half) continue;
-    push_bounded(ranked, static_cast<size_t>(cfg.max_agents - 1), {std::hypot(lx, ly), static_cast<int>(j)});
-  }
-  std::sort_heap(ranked.begin(), ranked.end());
-  for (const auto& [dist, j] : ranked) {
-    (void)dist;
-    write_agent(static_cast<int>(out.agent_ids.size()), agents[j]);
-    out.agent_ids.push_back(agents[j].id);
-  }
-  out.num_agents = static_cast<int>(out.agent_ids.size());
-
-  // ---- target history for trajectory completion: [x, y, valid] of agent 0.
+  const TargetFrame tf(out.frame, cfg.input_range);
+  select_lanes(cfg, graph, tf, out);
+  lane_relations(graph, out);
+  select_agents(*this, tf, agents, target_index, t_now, out);
+  // Target history for trajectory completion: [x, y, valid] of agent 0.
+  const int Th = cfg.hist_steps;
   for (int k = 0; k < Th; ++k) {
     out.target_hist[k * kTargetStepDim + 0] = out.agent_feats(0, k * kAgentStepDim + 0);
     out.target_hist[k * kTargetStepDim + 1] = out.agent_feats(0, k * kAgentStepDim + 1);

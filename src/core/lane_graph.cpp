@@ -209,70 +209,77 @@ int LaneGraph::Grid::cy(double y) const {
   return static_cast<int>(std::clamp(f, 0.0, static_cast<double>(ny - 1)));
 }
 
-LaneGraph LaneGraph::build(const std::vector<Lanelet>& lanelets, const ModelConfig& cfg) {
-  cfg.validate();
-  LaneGraph graph;
-  auto warn = [&graph](const std::string& w) { graph.warnings_.push_back(w); };
+namespace {
 
-  // 1. Usable lanelets; the first occurrence of an id decides.
+// The steps of LaneGraph::build. Skipped lanelets are named in warnings and their ids kept in
+// skipped, so that links to them can say why they are dropped.
+struct BuildState {
   std::vector<LaneletGeom> geoms;
-  std::unordered_map<int64_t, int> index_of;  // id -> geoms index
-  std::unordered_set<int64_t> seen, skipped;
+  std::unordered_map<int64_t, int> index_of;  // lanelet id -> geoms index
+  std::unordered_set<int64_t> skipped;
+  std::vector<std::string>* warnings;
+  void warn(const std::string& w) const { warnings->push_back(w); }
+};
+
+// 1. Usable lanelets; the first occurrence of an id decides.
+void collect_usable(const std::vector<Lanelet>& lanelets, BuildState& b) {
+  std::unordered_set<int64_t> seen;
   for (const auto& l : lanelets) {
     if (!seen.insert(l.id).second) {
-      warn(lanelet_name(l.id) + ": duplicate id, keeping the first occurrence");
+      b.warn(lanelet_name(l.id) + ": duplicate id, keeping the first occurrence");
       continue;
     }
     LaneletGeom g;
     const std::string why = prepare(l, g);
     if (!why.empty()) {
-      warn(lanelet_name(l.id) + " skipped: " + why);
-      skipped.insert(l.id);
+      b.warn(lanelet_name(l.id) + " skipped: " + why);
+      b.skipped.insert(l.id);
       continue;
     }
-    index_of[l.id] = static_cast<int>(geoms.size());
-    geoms.push_back(std::move(g));
+    b.index_of[l.id] = static_cast<int>(b.geoms.size());
+    b.geoms.push_back(std::move(g));
   }
+}
 
-  // 2. Pieces; a lanelet whose bounds give no width anywhere is dropped here.
-  const int num_points = cfg.lane_points;
-  {
-    std::vector<LaneletGeom> kept;
-    std::unordered_map<int64_t, int> kept_index;
-    for (auto& g : geoms) {
-      g.num_pieces = std::max(1, static_cast<int>(std::lround(g.center.length() / cfg.lane_split_length)));
-      std::vector<LanePiece> pieces;
-      double max_width = 0;
-      for (int j = 0; j < g.num_pieces; ++j) {
-        pieces.push_back(make_piece(g, j, num_points));
-        max_width = std::max(max_width, pieces.back().widths.maxCoeff());
-      }
-      if (!(max_width >= kMinLength)) {
-        warn(lanelet_name(g.src->id) + " skipped: no width (left and right bounds coincide)");
-        skipped.insert(g.src->id);
-        continue;
-      }
-      g.first_piece = static_cast<int>(graph.pieces_.size());
-      for (auto& p : pieces) graph.pieces_.push_back(std::move(p));
-      kept_index[g.src->id] = static_cast<int>(kept.size());
-      kept.push_back(std::move(g));
+// 2. Pieces; a lanelet whose bounds give no width anywhere is dropped here.
+void split_into_pieces(const ModelConfig& cfg, BuildState& b, std::vector<LanePiece>& out) {
+  std::vector<LaneletGeom> kept;
+  std::unordered_map<int64_t, int> kept_index;
+  for (auto& g : b.geoms) {
+    g.num_pieces = std::max(1, static_cast<int>(std::lround(g.center.length() / cfg.lane_split_length)));
+    std::vector<LanePiece> pieces;
+    double max_width = 0;
+    for (int j = 0; j < g.num_pieces; ++j) {
+      pieces.push_back(make_piece(g, j, cfg.lane_points));
+      max_width = std::max(max_width, pieces.back().widths.maxCoeff());
     }
-    geoms = std::move(kept);
-    index_of = std::move(kept_index);
+    if (!(max_width >= kMinLength)) {
+      b.warn(lanelet_name(g.src->id) + " skipped: no width (left and right bounds coincide)");
+      b.skipped.insert(g.src->id);
+      continue;
+    }
+    g.first_piece = static_cast<int>(out.size());
+    for (auto& p : pieces) out.push_back(std::move(p));
+    kept_index[g.src->id] = static_cast<int>(kept.size());
+    kept.push_back(std::move(g));
   }
+  b.geoms = std::move(kept);
+  b.index_of = std::move(kept_index);
+}
 
-  // 3. Lanelet links, unknown or skipped targets dropped.
+// 3. Lanelet links, unknown or skipped targets dropped.
+void link_lanelets(BuildState& b) {
   static const char* kRelationName[kNumRelations] = {"predecessor", "successor", "left neighbour",
                                                      "right neighbour"};
-  for (auto& g : geoms) {
+  for (auto& g : b.geoms) {
     const std::vector<int64_t>* lists[kNumRelations] = {&g.src->predecessors, &g.src->successors,
                                                         &g.src->left_neighbors, &g.src->right_neighbors};
     for (int r = 0; r < kNumRelations; ++r) {
       for (int64_t id : *lists[r]) {
-        const auto it = index_of.find(id);
-        if (it == index_of.end()) {
-          warn(lanelet_name(g.src->id) + ": " + kRelationName[r] + " " + std::to_string(id) +
-               (skipped.count(id) ? " was skipped" : " is unknown") + ", link dropped");
+        const auto it = b.index_of.find(id);
+        if (it == b.index_of.end()) {
+          b.warn(lanelet_name(g.src->id) + ": " + kRelationName[r] + " " + std::to_string(id) +
+                 (b.skipped.count(id) ? " was skipped" : " is unknown") + ", link dropped");
           continue;
         }
         auto& links = g.links[r];
@@ -280,12 +287,15 @@ LaneGraph LaneGraph::build(const std::vector<Lanelet>& lanelets, const ModelConf
       }
     }
   }
+}
 
-  // 4. Piece relations.
+// 4. Piece relations: along the lanelet, across its links, and neighbours by overlapping
+// normalised arc-length intervals.
+void relate_pieces(const std::vector<LaneletGeom>& geoms, std::vector<LanePiece>& pieces) {
   for (const auto& g : geoms) {
     const int n = g.num_pieces;
     for (int j = 0; j < n; ++j) {
-      auto& rel = graph.pieces_[g.first_piece + j].relations;
+      auto& rel = pieces[g.first_piece + j].relations;
       if (j > 0) {
         rel[kPred].push_back(g.first_piece + j - 1);
       } else {
@@ -308,63 +318,91 @@ LaneGraph LaneGraph::build(const std::vector<Lanelet>& lanelets, const ModelConf
       }
     }
   }
+}
 
-  // 5. Raster cells along the piece, continued on the first successor chain, then straight.
-  std::vector<int> geom_of_piece(graph.pieces_.size());
-  for (size_t gi = 0; gi < geoms.size(); ++gi)
-    for (int j = 0; j < geoms[gi].num_pieces; ++j) geom_of_piece[geoms[gi].first_piece + j] = static_cast<int>(gi);
-  const int rows = cfg.raster_rows(), cols = cfg.raster_cols();
+// The path a piece's raster follows: the piece's centerline from its start, continued on the
+// first successor chain (lowest piece index) until it is `needed` long or the chain ends.
+void raster_path(const std::vector<LaneletGeom>& geoms, const std::vector<int>& geom_of_piece,
+                 const std::vector<LanePiece>& pieces, size_t q, double needed, ArcLengthPath& path) {
+  const LanePiece& piece = pieces[q];
+  const LaneletGeom& g = geoms[geom_of_piece[q]];
+  const double s0 = g.center.length() * piece.piece_index / piece.num_pieces;
+  path.clear();
+  path.push(g.center.point(s0));
+  for (size_t k = 0; k < g.center.size(); ++k)
+    if (g.center.cum[k] > s0) path.push(g.center.pts[k]);
+  int last = g.first_piece + g.num_pieces - 1;
+  for (int hops = 0; path.length() < needed && hops < kMaxChainLanelets; ++hops) {
+    const auto& succ = pieces[last].relations[kSucc];
+    if (succ.empty()) break;
+    const int next = *std::min_element(succ.begin(), succ.end());
+    const LaneletGeom& h = geoms[geom_of_piece[next]];
+    for (const auto& p : h.center.pts) path.push(p);
+    last = h.first_piece + h.num_pieces - 1;
+  }
+}
+
+// Cell (i, j) of a piece's raster: position, heading and curvature of the path at arc length
+// (i + 0.5) res, lateral offset (j + 0.5) res - width/2; occupied inside the piece's width.
+void fill_raster_cells(const ArcLengthPath& path, const ModelConfig& cfg, LanePiece& piece) {
+  const int rows = cfg.raster_rows(), cols = cfg.raster_cols(), num_points = cfg.lane_points;
   const double res = cfg.raster_resolution;
-  const double needed = rows * res + kCurvatureHalfWindow;
-  ArcLengthPath path;
-  for (size_t q = 0; q < graph.pieces_.size(); ++q) {
-    LanePiece& piece = graph.pieces_[q];
-    const LaneletGeom& g = geoms[geom_of_piece[q]];
-    const double s0 = g.center.length() * piece.piece_index / piece.num_pieces;
-    path.clear();
-    path.push(g.center.point(s0));
-    for (size_t k = 0; k < g.center.size(); ++k)
-      if (g.center.cum[k] > s0) path.push(g.center.pts[k]);
-    int last = g.first_piece + g.num_pieces - 1;
-    for (int hops = 0; path.length() < needed && hops < kMaxChainLanelets; ++hops) {
-      const auto& succ = graph.pieces_[last].relations[kSucc];
-      if (succ.empty()) break;
-      const int next = *std::min_element(succ.begin(), succ.end());
-      const LaneletGeom& h = geoms[geom_of_piece[next]];
-      for (const auto& p : h.center.pts) path.push(p);
-      last = h.first_piece + h.num_pieces - 1;
+  const int cells = rows * cols;
+  piece.cell_xy.resize(cells, 2);
+  piece.cell_heading.resize(cells);
+  piece.cell_curvature.resize(cells);
+  piece.cell_occupancy.resize(cells);
+  for (int i = 0; i < rows; ++i) {
+    const double s = (i + 0.5) * res;
+    const Vec2 c = path.point(s);
+    const double heading = path.heading(s);
+    const Vec2 n(-std::sin(heading), std::cos(heading));
+    const double kappa = std::clamp(path.curvature(s, kCurvatureHalfWindow), -1.0, 1.0);
+    double width = 0;  // only needed inside the piece
+    const bool along = s <= piece.length;
+    if (along) {
+      const double u = s / piece.length * (num_points - 1);
+      const int k = std::min(static_cast<int>(u), num_points - 2);
+      width = piece.widths[k] + (u - k) * (piece.widths[k + 1] - piece.widths[k]);
     }
-
-    const int cells = rows * cols;
-    piece.cell_xy.resize(cells, 2);
-    piece.cell_heading.resize(cells);
-    piece.cell_curvature.resize(cells);
-    piece.cell_occupancy.resize(cells);
-    for (int i = 0; i < rows; ++i) {
-      const double s = (i + 0.5) * res;
-      const Vec2 c = path.point(s);
-      const double heading = path.heading(s);
-      const Vec2 n(-std::sin(heading), std::cos(heading));
-      const double kappa = std::clamp(path.curvature(s, kCurvatureHalfWindow), -1.0, 1.0);
-      double width = 0;  // only needed inside the piece
-      const bool along = s <= piece.length;
-      if (along) {
-        const double u = s / piece.length * (num_points - 1);
-        const int k = std::min(static_cast<int>(u), num_points - 2);
-        width = piece.widths[k] + (u - k) * (piece.widths[k + 1] - piece.widths[k]);
-      }
-      for (int j = 0; j < cols; ++j) {
-        const double d = -0.5 * cfg.raster_width + (j + 0.5) * res;
-        const int idx = i * cols + j;
-        piece.cell_xy.row(idx) = (c + d * n).transpose();
-        piece.cell_heading[idx] = heading;
-        piece.cell_curvature[idx] = kappa;
-        piece.cell_occupancy[idx] = (along && std::abs(d) <= 0.5 * width) ? 1.0f : 0.0f;
-      }
+    for (int j = 0; j < cols; ++j) {
+      const double d = -0.5 * cfg.raster_width + (j + 0.5) * res;
+      const int idx = i * cols + j;
+      piece.cell_xy.row(idx) = (c + d * n).transpose();
+      piece.cell_heading[idx] = heading;
+      piece.cell_curvature[idx] = kappa;
+      piece.cell_occupancy[idx] = (along && std::abs(d) <= 0.5 * width) ? 1.0f : 0.0f;
     }
   }
+}
 
-  graph.lane_points_ = num_points;
+// 5. Raster cells along each piece, continued on the first successor chain, then straight.
+void rasterize_pieces(const std::vector<LaneletGeom>& geoms, const ModelConfig& cfg,
+                      std::vector<LanePiece>& pieces) {
+  std::vector<int> geom_of_piece(pieces.size());
+  for (size_t gi = 0; gi < geoms.size(); ++gi)
+    for (int j = 0; j < geoms[gi].num_pieces; ++j) geom_of_piece[geoms[gi].first_piece + j] = static_cast<int>(gi);
+  const double needed = cfg.raster_rows() * cfg.raster_resolution + kCurvatureHalfWindow;
+  ArcLengthPath path;
+  for (size_t q = 0; q < pieces.size(); ++q) {
+    raster_path(geoms, geom_of_piece, pieces, q, needed, path);
+    fill_raster_cells(path, cfg, pieces[q]);
+  }
+}
+
+}  // namespace
+
+LaneGraph LaneGraph::build(const std::vector<Lanelet>& lanelets, const ModelConfig& cfg) {
+  cfg.validate();
+  LaneGraph graph;
+  BuildState b;
+  b.warnings = &graph.warnings_;
+  collect_usable(lanelets, b);
+  split_into_pieces(cfg, b, graph.pieces_);
+  link_lanelets(b);
+  relate_pieces(b.geoms, graph.pieces_);
+  rasterize_pieces(b.geoms, cfg, graph.pieces_);
+  graph.lane_points_ = cfg.lane_points;
   graph.build_index();
   return graph;
 }
