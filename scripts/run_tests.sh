@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Runs every test suite: ctest over the catkin build (gtest executables and rostests) and pytest.
+# Runs every test suite: ctest over the catkin build (gtest executables and rostests), pytest,
+# and the core gtests again under ASan+UBSan (scripts/sanitize.sh).
 # Fails if any suite fails or if a suite ran no test.
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -24,6 +25,9 @@ if [ -d "$root/training/tests" ]; then
 else
   echo "[test] training/tests missing"; status=1
 fi
+
+echo "=== sanitizers (core gtests and a predictor run under ASan+UBSan) ==="
+"$root/scripts/sanitize.sh" || status=1
 
 if [ "$status" -eq 0 ]; then echo "[test] all suites passed"; else echo "[test] FAILED"; fi
 exit "$status"

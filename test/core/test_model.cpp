@@ -17,6 +17,12 @@
 #include "gohome/model.hpp"
 
 // ---- allocation counting: operator new and the C allocator both ---------------------------
+// Not under AddressSanitizer, which owns the allocator (its build skips the allocation test).
+#if defined(__SANITIZE_ADDRESS__)
+#define GOHOME_COUNTS_ALLOCATIONS 0
+#else
+#define GOHOME_COUNTS_ALLOCATIONS 1
+#endif
 namespace {
 std::atomic<bool> g_counting{false};
 std::atomic<long> g_allocations{0};
@@ -25,6 +31,7 @@ inline void note_allocation() {
 }
 }  // namespace
 
+#if GOHOME_COUNTS_ALLOCATIONS
 extern "C" {
 void* __libc_malloc(size_t);
 void* __libc_calloc(size_t, size_t);
@@ -55,6 +62,7 @@ void operator delete(void* p) noexcept { __libc_free(p); }
 void operator delete[](void* p) noexcept { __libc_free(p); }
 void operator delete(void* p, size_t) noexcept { __libc_free(p); }
 void operator delete[](void* p, size_t) noexcept { __libc_free(p); }
+#endif  // GOHOME_COUNTS_ALLOCATIONS
 
 using namespace gohome;
 
@@ -350,6 +358,7 @@ TEST(Model, CompleteEndsAtTheEndPointAndMatchesMlp) {
 }
 
 TEST(Model, NoHeapAllocationAfterFirstForward) {
+  if (!GOHOME_COUNTS_ALLOCATIONS) GTEST_SKIP() << "AddressSanitizer build: allocations are not counted";
   const Fixture& fx = fixture();
   Features f0 = fx.features(0), f1 = fx.features(5);
   Workspace ws;
