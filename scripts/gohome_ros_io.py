@@ -159,3 +159,20 @@ def timestamps(scenario):
     import numpy as np
     ts = np.unique(np.round(np.concatenate([tr.t for tr in scenario.tracks]), 6))
     return [float(t) for t in ts]
+
+
+def node_help(doc: str) -> bool:
+    """Prints a node's docstring and returns True when --help or -h is on its command line."""
+    if any(a in ("-h", "--help") for a in sys.argv[1:]):
+        print(doc.strip())
+        return True
+    return False
+
+
+def required_param(rospy, name: str, what: str):
+    """A private parameter that has no default: a one-line fatal error and exit 2 when unset."""
+    if not rospy.has_param(name):
+        rospy.logfatal("%s: parameter %s (%s) is required, e.g. _%s:=...", rospy.get_name(), name, what,
+                       name.lstrip("~"))
+        sys.exit(2)
+    return rospy.get_param(name)

@@ -12,9 +12,24 @@
 
 #include "cli.hpp"
 
+namespace {
+void usage(FILE* to) {
+  std::fprintf(to,
+               "gohome_random_weights OUT.safetensors [SEED]: writes a model file with random weights\n"
+               "(default ModelConfig, seed default 0). For the demo and tests only: its predictions\n"
+               "are plausible in shape, not a trained model.\n");
+}
+}  // namespace
+
 int main(int argc, char** argv) {
-  if (argc < 2 || argc > 3) {
-    std::fprintf(stderr, "usage: %s OUT.safetensors [SEED]\n", argv[0]);
+  if (argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
+    usage(stdout);
+    return 0;
+  }
+  if (argc < 2 || argc > 3 || argv[1][0] == '-') {
+    if (argc >= 2 && argv[1][0] == '-')
+      std::fprintf(stderr, "gohome_random_weights: unknown option %s (OUT may not start with '-')\n", argv[1]);
+    usage(stderr);
     return 2;
   }
   const std::string out = argv[1];
