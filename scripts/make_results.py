@@ -46,10 +46,10 @@ def classify_by_motion(scenarios, spec: WindowSpec, classes, cfg, parked_speed: 
     """Per target key: "moving", or "stationary" when its speed at t_now is below parked_speed
     (the threshold of the C++ Predictor's parked rule), and its distance to the nearest lane as the
     Predictor measures it (LaneGraph.distance_to_nearest_lane)."""
-    from gohome_training import _core, core
+    from gohome_training import _core, featurizer
     part, distance = {}, {}
     for sc in scenarios:
-        graph = _core.LaneGraph.build(core.to_core_lanelets(sc.lanelets), cfg)
+        graph = _core.LaneGraph.build(featurizer.to_core_lanelets(sc.lanelets), cfg)
         tracks = {tr.id: tr for tr in sc.tracks}
         for s in scenario_samples(sc, spec, require_future=True, classes=classes):
             key = (sc.dataset, s.sample_id, s.target_id)
@@ -115,7 +115,7 @@ def plot_heatmaps(weights: Path, scenarios, spec: WindowSpec, classes, out: Path
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from gohome_training import _core, core
+    from gohome_training import _core, featurizer
     from gohome_training.datasets.samples import ground_truth
 
     predictor = _core.Predictor([str(weights)], [])
@@ -134,8 +134,8 @@ def plot_heatmaps(weights: Path, scenarios, spec: WindowSpec, classes, out: Path
     fig, axes = plt.subplots(1, len(picks), figsize=(4.2 * len(picks), 4.4))
     axes = np.atleast_1d(axes)
     for ax, (sc, s) in zip(axes, picks):
-        predictor.set_map(core.to_core_lanelets(sc.lanelets))
-        p = predictor.predict(core.to_core_agents(sc.tracks), s.t_now, [s.target_id], opts)[0]
+        predictor.set_map(featurizer.to_core_lanelets(sc.lanelets))
+        p = predictor.predict(featurizer.to_core_agents(sc.tracks), s.t_now, [s.target_id], opts)[0]
         fx, fy, fyaw = p.frame.x, p.frame.y, p.frame.yaw
         c, si = np.cos(fyaw), np.sin(fyaw)
 
