@@ -65,13 +65,7 @@ class CppBackend:
     """The C++ Predictor through the Python bindings; one predict call per (scenario, t_now)."""
 
     def __init__(self, weights: Sequence[Path], ensemble_weights: Sequence[float]):
-        try:
-            from . import _core  # built with -DGOHOME_BUILD_PYTHON=ON
-            from . import featurizer
-            _core.Predictor
-        except (ImportError, AttributeError) as e:
-            raise UsageError(f"--backend cpp needs the Python bindings gohome_training._core with "
-                             f"Predictor ({e}); build them with -DGOHOME_BUILD_PYTHON=ON") from None
+        from . import _core, featurizer  # the package's __init__ has loaded _core, or said why not
         self._conv = featurizer
         try:
             self.predictor = _core.Predictor([str(w) for w in weights], list(ensemble_weights))
@@ -123,8 +117,7 @@ class TorchBackend:
             from .export import load_weights
             from .modules.gohome import model_end_points
         except ImportError as e:
-            raise UsageError(f"--backend torch needs torch, gohome_training._core and "
-                             f"gohome_training.modules.gohome ({e})") from None
+            raise UsageError(f"--backend torch needs torch ({e})") from None
         from . import _core
         self._torch, self._collate, self._sample, self._core = torch, collate, model_end_points, _core
         try:

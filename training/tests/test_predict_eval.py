@@ -132,12 +132,7 @@ def test_real_data_lane_baseline(tmp_path, fmt, rel, capsys):
 
 
 def _tiny_weights(tmp_path):
-    try:
-        from gohome_training import _core
-        _core.Predictor
-        from gohome_training import export
-    except (ImportError, AttributeError) as e:
-        pytest.skip(f"bindings with Predictor not built: {e}")
+    from gohome_training import export
     w = tmp_path / "tiny.safetensors"
     if export.main(["--random-seed", "0", "--model", "channels=16", "--out", str(w)]) != 0:
         pytest.skip("gohome-export could not write a random model")

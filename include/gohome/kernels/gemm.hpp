@@ -5,7 +5,6 @@
 // GOHOME_KERNEL=generic|avx2|avx512 in the environment forces one (tests use it for the plain
 // path); a forced kernel the CPU cannot run is refused with an error.
 #include <cstddef>
-#include <cstdint>
 #include <memory>
 
 namespace gohome::kernels {
@@ -31,8 +30,7 @@ class PackedMatrix {
   int depth() const { return depth_; }  // k
   int panels() const { return panels_; }
   int width() const { return width_; }  // panel width it was packed for
-  const float* data() const { return storage_.get(); }
-  const float* panel(int p) const { return data() + static_cast<size_t>(p) * depth_ * width_; }
+  const float* data() const { return storage_.get(); }  // panel p starts at p * depth * width
 
  private:
   int rows_ = 0, depth_ = 0, panels_ = 0, width_ = 0;

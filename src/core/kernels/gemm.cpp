@@ -2,8 +2,8 @@
 #include "gohome/kernels/gemm.hpp"
 
 #include <cstdlib>
+#include <algorithm>
 #include <new>
-#include <stdexcept>
 #include <string>
 
 #include "gohome/errors.hpp"
@@ -93,7 +93,7 @@ void gemm(const float* a, std::ptrdiff_t lda, std::ptrdiff_t m, const PackedMatr
           const float* bias, float* y, std::ptrdiff_t ldy, bool accumulate, bool relu) {
   if (m == 0 || w.rows() == 0) return;
   const GemmArgs g{a, lda, m, w.depth(), w.data(), w.panels(), bias, y, ldy, w.rows(), accumulate, relu};
-  static const Isa isa = active_isa();
+  const Isa isa = active_isa();
   if (w.width() != width_of(isa))
     throw ConfigError("gemm: weights packed for panel width " + std::to_string(w.width()) +
                       ", the " + isa_name(isa) + " kernel reads " + std::to_string(width_of(isa)));
