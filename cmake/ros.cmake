@@ -3,7 +3,7 @@
 # (gohome_core is referenced by name; CMake resolves it when generating).
 find_package(catkin REQUIRED COMPONENTS
   roscpp nodelet pluginlib std_msgs geometry_msgs visualization_msgs nav_msgs
-  tf2 tf2_ros tf2_geometry_msgs message_generation)
+  tf2 tf2_ros tf2_geometry_msgs diagnostic_updater diagnostic_msgs message_generation)
 
 add_message_files(DIRECTORY msg FILES
   MapLanelet.msg LaneletMap.msg
@@ -15,7 +15,7 @@ catkin_package(
   INCLUDE_DIRS include
   LIBRARIES gohome_core gohome_ros
   CATKIN_DEPENDS message_runtime roscpp nodelet pluginlib std_msgs geometry_msgs visualization_msgs
-                 nav_msgs tf2 tf2_ros tf2_geometry_msgs
+                 nav_msgs tf2 tf2_ros tf2_geometry_msgs diagnostic_updater diagnostic_msgs
 )
 
 # ---- LCM: C++ (headers) and Python types generated from lcm_types/ at build time ------------

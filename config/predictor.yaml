@@ -11,9 +11,12 @@ ensemble_weights: []
 # Frame the map must be in; "" = whatever frame the map message says (its header.frame_id).
 # Tracks are transformed into the map's frame and predictions are published in it.
 map_frame: ""
-# Maximum wall-clock seconds to wait for the map <- tracks transform at a message's stamp;
-# a message without one is dropped with a (throttled) warning.
+# A tracks message waits, without blocking anything, until the map <- sensor transform at its
+# stamp is known: at most tf_timeout wall-clock seconds (tf2's own timeouts wait on ros::Time,
+# which stands still when /clock stops), and at most tf_queue_size messages at once (one more
+# pushes the oldest out). A message dropped either way gets a (throttled) warning.
 tf_timeout: 0.2
+tf_queue_size: 5
 
 # Object classes to predict (TrackedObject.classification, lower case). Others are kept as
 # context agents. Classes the model does not cover get the physics fallback, flagged.
@@ -31,6 +34,14 @@ parked_speed: 0.5
 
 # Repeated warnings of one cause (one object, one frame, ...) are logged at most every this many s.
 warn_throttle: 10.0
+
+# /diagnostics (diagnostic_updater): the status is published every this many s (also read by
+# the updater itself). ERROR without a usable map; WARN when no tracks came in the period, none
+# was usable, inputs were rejected in the period, more than fallback_warn_share of the targets got
+# the physics fallback, or the p99 prediction latency (last 200 cycles) is above latency_warn_ms.
+diagnostic_period: 1.0
+fallback_warn_share: 0.5
+latency_warn_ms: 100.0
 # Subscriber queue of the tracks topic.
 queue_size: 5
 

@@ -18,6 +18,7 @@ APT_PACKAGES=(
   python3-rosmsg python3-tf2-ros python3-geometry-msgs python3-visualization-msgs tf2-tools
   libvisualization-msgs-dev ros-visualization-msgs libsensor-msgs-dev ros-sensor-msgs
   libnav-msgs-dev ros-nav-msgs libcv-bridge-dev libros-rosgraph-msgs-dev ros-rosgraph-msgs python3-rosgraph-msgs
+  libdiagnostic-updater-dev libdiagnostic-msgs-dev ros-diagnostic-msgs python3-diagnostic-msgs
   # LCM and OpenCV (slim packages: core, imgproc, imgcodecs for PNG output)
   liblcm-dev liblcm-bin libglib2.0-dev
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev

@@ -14,6 +14,7 @@
 
 #include "gohome/config.hpp"
 #include "gohome/heatmap.hpp"
+#include "gohome/input_check.hpp"
 #include "gohome/lane_graph.hpp"
 #include "gohome/scene.hpp"
 
@@ -74,11 +75,21 @@ class Predictor {
   std::vector<std::string> set_map(const std::vector<Lanelet>& lanelets);
   const LaneGraph& graph() const;
 
-  // Predicts each target id at t_now. An id absent from agents, or without a valid state at
-  // t_now, throws InputError naming it; every other target gets a Prediction (network or fallback).
+  // Predicts each target id at t_now; each gets a Prediction (network or fallback). Throws
+  // InputError when a target id is absent from agents, or when any agent fails check_agents()
+  // or a target has no valid state at t_now (the message lists every such agent).
   std::vector<Prediction> predict(const std::vector<Agent>& agents, double t_now,
                                   const std::vector<int64_t>& target_ids,
                                   const PredictOptions& options = {});
+  // The same, serving what is safe to serve: agents that fail check_agents() are left out of the
+  // scene before anything is featurized, so a bad agent changes no other prediction (each
+  // prediction equals the one made without the bad agent). Bad targets, and targets without a
+  // valid state at t_now, get no Prediction. `rejected` is cleared, then gets one entry per agent
+  // left out, in agent order. An id absent from agents still throws InputError: that is the
+  // caller's fault, not the input's.
+  std::vector<Prediction> predict(const std::vector<Agent>& agents, double t_now,
+                                  const std::vector<int64_t>& target_ids, const PredictOptions& options,
+                                  std::vector<Rejection>& rejected);
   // Convenience: sets the map from scene.lanelets when it differs from the current one.
   std::vector<Prediction> predict(const Scene& scene, const std::vector<int64_t>& target_ids,
                                   const PredictOptions& options = {});

@@ -25,9 +25,16 @@ std::vector<gohome::Lanelet> to_core(const gohome::LaneletMap& msg);
 gohome::TrackedObject transform_object(const gohome::TrackedObject& obj,
                                        const geometry_msgs::TransformStamped& map_from_sensor);
 
-// An object (already in the map frame) as a core state at time t. Returns the reason when the
-// object cannot be used (non-finite pose, velocity or dimensions), naming it.
-std::optional<std::string> to_core_state(const gohome::TrackedObject& obj, double t,
+// Why an object cannot be used: `cause` is fixed per kind of fault (for counting and for
+// logging once per cause), `message` names the object and the value.
+struct ObjectFault {
+  std::string cause;
+  std::string message;
+};
+// An object (already in the map frame) as a core state at time t. Returns the fault when the
+// object cannot be used: a non-finite pose, a zero quaternion, or a state or size that fails the
+// core's input checks (gohome/input_check.hpp: the same bounds as every other input path).
+std::optional<ObjectFault> to_core_state(const gohome::TrackedObject& obj, double t,
                                          gohome::AgentState& state);
 
 // Core predictions -> message. Trajectory point i is stamped t_now + (i+1)*dt; its yaw is the

@@ -1,6 +1,9 @@
 #pragma once
 // The predictor nodelet: messages in, core calls, messages out. It holds no prediction math;
 // every number it publishes comes from gohome::Predictor.
+#include <cstdint>
+#include <deque>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -8,6 +11,7 @@
 #include <unordered_set>
 #include <vector>
 
+#include <diagnostic_updater/diagnostic_updater.h>
 #include <nodelet/nodelet.h>
 #include <ros/ros.h>
 #include <tf2_ros/buffer.h>
@@ -31,19 +35,31 @@ class PredictorNodelet : public nodelet::Nodelet {
  private:
   void onInit() override;
   void on_map(const gohome::LaneletMap::ConstPtr& msg);
-  void on_tracks(const gohome::TrackedObjectArray::ConstPtr& msg);
+  // Tracks wait here, without blocking the callback thread or holding mutex_, until the
+  // map <- sensor transform at their stamp is known (then on_tracks) or tf_timeout passes
+  // (then they are dropped, with a throttled warning).
+  void on_tracks_received(const gohome::TrackedObjectArray::ConstPtr& msg);
+  void on_tf_retry(const ros::WallTimerEvent&);
+  void release_transformable();  // holds mutex_
+  void on_tracks(const gohome::TrackedObjectArray::ConstPtr& msg);  // holds mutex_
   void on_timer(const ros::TimerEvent&);
   void predict_and_publish();  // at history_.last_time(), for current_targets_; holds mutex_
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
   // Logs once per cause and then at most every warn_throttle_ seconds (per cause, not per site).
   void warn_once(const std::string& cause, const std::string& text);
+  // Counts a rejected input under `cause` (for /diagnostics) and logs it through warn_once.
+  void reject(const std::string& cause, const std::string& text);
 
   // Parameters (config/predictor.yaml declares each, with its default and meaning).
   std::string map_frame_param_;
   std::unordered_set<std::string> predict_classes_;
-  double predict_rate_ = 0, tf_timeout_ = 0, warn_throttle_ = 0;
+  double predict_rate_ = 0, warn_throttle_ = 0, track_timeout_ = 0, tf_timeout_ = 0;
+  size_t tf_queue_size_ = 1;
+  double diagnostic_period_ = 1, fallback_warn_share_ = 0.5, latency_warn_ms_ = 100;
   bool publish_markers_ = true, publish_heatmap_ = false;
   int64_t heatmap_object_id_ = -1;
   gohome::PredictOptions options_;
+  std::string model_file_, model_config_hash_;
 
   std::mutex mutex_;
   std::unique_ptr<gohome::Predictor> predictor_;
@@ -51,19 +67,39 @@ class PredictorNodelet : public nodelet::Nodelet {
   std::unique_ptr<LcmMirror> lcm_;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  struct WaitingTracks {
+    gohome::TrackedObjectArray::ConstPtr msg;
+    ros::WallTime give_up;
+  };
+  std::deque<WaitingTracks> waiting_;  // for their transform, in arrival order
+  ros::WallTimer tf_retry_timer_;
   bool have_map_ = false;
   std::string map_frame_, map_source_;
-  size_t map_lanelets_ = 0;
+  size_t map_lanelets_ = 0, map_pieces_ = 0;
   std::vector<int64_t> current_targets_;          // predicted at the last tracks message
   std::unordered_map<int64_t, std::string> classification_;  // of the last tracks message
+  std::unordered_map<int64_t, int> seen_in_message_;  // object id -> count, reused per message
+  std::vector<gohome::Rejection> rejected_;       // of the last prediction, reused
   ros::Time last_stamp_;                           // of the last tracks message used
   bool pending_ = false;                           // tracks arrived since the last prediction
   uint32_t seq_ = 0;
   std::unordered_map<std::string, ros::WallTime> last_warning_;
 
+  // For /diagnostics: totals since start, and the totals at the last report (for rates and shares).
+  struct Counters {
+    uint64_t tracks_received = 0, tracks_used = 0, predictions = 0, targets = 0, fallbacks = 0;
+    std::map<std::string, uint64_t> rejected;  // by cause
+  };
+  Counters counters_, reported_;
+  ros::WallTime reported_at_;
+  std::vector<double> latency_ms_;  // ring of the last kLatencyWindow prediction cycles
+  size_t latency_next_ = 0;
+  static constexpr size_t kLatencyWindow = 200;
+  std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
+
   ros::Subscriber map_sub_, tracks_sub_;
   ros::Publisher predictions_pub_, markers_pub_, heatmap_pub_, time_pub_;
-  ros::Timer timer_;
+  ros::Timer timer_, diagnostics_timer_;
 };
 
 }  // namespace gohome_ros

@@ -3,10 +3,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <sstream>
 #include <unordered_map>
 #include <unordered_set>
+
+#include "gohome/input_check.hpp"
 
 namespace gohome {
 namespace {
@@ -20,10 +23,18 @@ constexpr double kCurvatureHalfWindow = 1.0;  // m
 constexpr double kMinGridCell = 10.0;         // m
 constexpr int kMaxChainLanelets = 10000;      // guards raster paths against degenerate cycles
 
-bool finite(const Polyline& line) {
-  for (const auto& p : line)
-    if (!std::isfinite(p.x()) || !std::isfinite(p.y())) return false;
-  return true;
+// Empty when every point is finite and within InputLimits, else what is wrong with `name`.
+std::string coordinates_fault(const Polyline& line, const char* name) {
+  for (const auto& p : line) {
+    if (!std::isfinite(p.x()) || !std::isfinite(p.y())) return std::string("non-finite coordinate in ") + name;
+    if (std::abs(p.x()) > InputLimits::max_abs_coordinate || std::abs(p.y()) > InputLimits::max_abs_coordinate)
+    {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "coordinate beyond %g m in %s", InputLimits::max_abs_coordinate, name);
+      return buf;
+    }
+  }
+  return {};
 }
 
 // A polyline with cumulative arc length. Evaluation before its start or past its end
@@ -134,9 +145,11 @@ std::string lanelet_name(int64_t id) { return "lanelet " + std::to_string(id); }
 // Returns an empty string when the lanelet is usable (filling g), else the reason it is not.
 std::string prepare(const Lanelet& l, LaneletGeom& g) {
   g.src = &l;
-  if (!finite(l.centerline)) return "non-finite coordinate in centerline";
-  if (!finite(l.left_bound)) return "non-finite coordinate in left_bound";
-  if (!finite(l.right_bound)) return "non-finite coordinate in right_bound";
+  for (auto [line, name] : {std::make_pair(&l.centerline, "centerline"), std::make_pair(&l.left_bound, "left_bound"),
+                            std::make_pair(&l.right_bound, "right_bound")}) {
+    std::string fault = coordinates_fault(*line, name);
+    if (!fault.empty()) return fault;
+  }
   g.left.assign(l.left_bound);
   g.right.assign(l.right_bound);
   g.has_bounds = g.left.size() >= 2 && g.right.size() >= 2;

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <utility>
 
@@ -106,6 +107,8 @@ struct Predictor::Impl {
   GreedySampler sampler;
   std::vector<EndPoint> ends;
   std::vector<Eigen::MatrixX2d> completions;
+  std::vector<int64_t> id_scratch;
+  std::vector<Rejection> rejections;  // of the strict predict()
 
   Impl(std::vector<std::string> weights_paths, std::vector<Model> loaded, std::vector<double> weights)
       : paths(std::move(weights_paths)),
@@ -247,28 +250,74 @@ std::vector<std::string> Predictor::set_map(const std::vector<Lanelet>& lanelets
 std::vector<Prediction> Predictor::predict(const std::vector<Agent>& agents, double t_now,
                                            const std::vector<int64_t>& target_ids,
                                            const PredictOptions& options) {
+  std::vector<Rejection>& rejected = impl_->rejections;
+  std::vector<Prediction> out = predict(agents, t_now, target_ids, options, rejected);
+  if (!rejected.empty()) {
+    std::string msg = "predict: " + std::to_string(rejected.size()) + " bad agent(s): ";
+    for (size_t i = 0; i < rejected.size(); ++i) msg += (i ? "; " : "") + to_string(rejected[i]);
+    throw InputError(msg);
+  }
+  return out;
+}
+
+std::vector<Prediction> Predictor::predict(const std::vector<Agent>& agents, double t_now,
+                                           const std::vector<int64_t>& target_ids,
+                                           const PredictOptions& options,
+                                           std::vector<Rejection>& rejected) {
   options.validate();
   Impl& im = *impl_;
+  rejected.clear();
+  const size_t num_bad = [&] {
+    check_agents(agents, rejected, im.id_scratch);
+    return rejected.size();
+  }();
+  // Bad agents leave the scene before anything reads it. The copy is made on bad input only.
+  std::vector<Agent> kept;
+  if (num_bad > 0) {
+    kept.reserve(agents.size() - std::min(agents.size(), num_bad));
+    // Rejections come one per bad agent in agent order, and agents sharing an id are all bad,
+    // so a lockstep walk pairs them.
+    size_t r = 0;
+    for (const Agent& a : agents) {
+      if (r < num_bad && rejected[r].agent_id == a.id) {
+        ++r;
+        continue;
+      }
+      kept.push_back(a);
+    }
+  }
+  const std::vector<Agent>& scene = num_bad > 0 ? kept : agents;
+  const auto is_rejected = [&](int64_t id) {
+    for (size_t r = 0; r < num_bad; ++r)
+      if (rejected[r].agent_id == id) return true;
+    return false;
+  };
+
   std::vector<Prediction> out;
   out.reserve(target_ids.size());
   for (int64_t id : target_ids) {
-    size_t index = agents.size();
-    for (size_t j = 0; j < agents.size() && index == agents.size(); ++j)
-      if (agents[j].id == id) index = j;
-    if (index == agents.size())
+    size_t index = scene.size();
+    for (size_t j = 0; j < scene.size() && index == scene.size(); ++j)
+      if (scene[j].id == id) index = j;
+    if (index == scene.size()) {
+      if (is_rejected(id)) continue;
       throw InputError("predict: target id " + std::to_string(id) + " is not among the " +
                        std::to_string(agents.size()) + " agents");
+    }
     AgentState now;
-    if (!im.featurizer.state_at(agents[index], t_now, now))
-      throw InputError("predict: target id " + std::to_string(id) + " has no valid state at t=" +
-                       std::to_string(t_now));
+    if (!im.featurizer.state_at(scene[index], t_now, now)) {
+      char t[32];
+      std::snprintf(t, sizeof t, "t = %.3f", t_now);
+      rejected.push_back(Rejection{id, InputFault::NoStateNow, t});
+      continue;
+    }
 
     Prediction p;
     p.agent_id = id;
     p.frame = Pose2{now.x, now.y, now.yaw};
     p.modes.reserve(config().num_modes);
-    std::string reason = im.fallback_reason(agents[index], now, options);
-    if (reason.empty() && !im.run_network(agents, index, t_now, now, options, p, reason)) p.modes.clear();
+    std::string reason = im.fallback_reason(scene[index], now, options);
+    if (reason.empty() && !im.run_network(scene, index, t_now, now, options, p, reason)) p.modes.clear();
     if (!reason.empty()) {
       p.fallback = true;
       p.fallback_reason = reason;

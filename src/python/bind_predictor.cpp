@@ -35,11 +35,22 @@ void bind_predictor(py::module_& m) {
            py::arg("weights_paths"), py::arg("ensemble_weights") = std::vector<double>{})
       .def_property_readonly("config", &Predictor::config)
       .def("set_map", &Predictor::set_map)
+      .def_property_readonly("graph", &Predictor::graph, py::return_value_policy::reference_internal)
       .def("predict", [](Predictor& p, const std::vector<Agent>& agents, double t_now,
                          const std::vector<int64_t>& ids, const PredictOptions& o) {
              return p.predict(agents, t_now, ids, o);
            }, py::arg("agents"), py::arg("t_now"), py::arg("target_ids"),
-           py::arg("options") = PredictOptions{});
+           py::arg("options") = PredictOptions{},
+           "Predictions for every target; InputError when any agent fails the input checks.")
+      .def("predict_or_reject", [](Predictor& p, const std::vector<Agent>& agents, double t_now,
+                                   const std::vector<int64_t>& ids, const PredictOptions& o) {
+             std::vector<Rejection> rejected;
+             auto preds = p.predict(agents, t_now, ids, o, rejected);
+             return py::make_tuple(std::move(preds), std::move(rejected));
+           }, py::arg("agents"), py::arg("t_now"), py::arg("target_ids"),
+           py::arg("options") = PredictOptions{},
+           "(predictions, rejections): agents failing the input checks are left out of the scene "
+           "and listed; bad targets get no prediction; the rest are served as without them.");
 
   m.def("physics_fallback", [](const AgentState& s, int k, int steps, double dt) {
     py::list out;

@@ -141,6 +141,40 @@ void bind_scene(py::module_& m) {
   py::bind_vector<std::vector<Agent>>(m, "AgentList");
   py::implicitly_convertible<py::list, std::vector<Agent>>();
 
+  // ---- input checks (input_check.hpp) ------------------------------------------------------
+  py::enum_<InputFault>(m, "InputFault")
+      .value("NonFinite", InputFault::NonFinite)
+      .value("OutOfBounds", InputFault::OutOfBounds)
+      .value("TimeOrder", InputFault::TimeOrder)
+      .value("DuplicateId", InputFault::DuplicateId)
+      .value("BadSize", InputFault::BadSize)
+      .value("NoStateNow", InputFault::NoStateNow);
+  m.def("input_fault_name", [](InputFault f) { return std::string(to_string(f)); });
+  py::class_<Rejection>(m, "Rejection")
+      .def_readonly("agent_id", &Rejection::agent_id)
+      .def_readonly("cause", &Rejection::cause)
+      .def_readonly("detail", &Rejection::detail)
+      .def_property_readonly("cause_name", [](const Rejection& r) { return std::string(to_string(r.cause)); })
+      .def("__str__", [](const Rejection& r) { return to_string(r); })
+      .def("__repr__", [](const Rejection& r) { return "<Rejection " + to_string(r) + ">"; });
+  m.attr("INPUT_LIMITS") = py::dict(
+      py::arg("max_abs_coordinate") = InputLimits::max_abs_coordinate,
+      py::arg("max_speed") = InputLimits::max_speed, py::arg("max_abs_yaw") = InputLimits::max_abs_yaw,
+      py::arg("max_abs_time") = InputLimits::max_abs_time, py::arg("max_length") = InputLimits::max_length,
+      py::arg("max_width") = InputLimits::max_width);
+  m.def("check_agent", [](const Agent& a) -> py::object {
+    InputFault cause;
+    std::string detail;
+    if (check_agent(a, cause, detail)) return py::none();
+    return py::cast(Rejection{a.id, cause, detail});
+  }, "None when the agent passes the core's input checks, else its Rejection.");
+  m.def("check_agents", [](const std::vector<Agent>& agents) {
+    std::vector<Rejection> out;
+    std::vector<int64_t> scratch;
+    check_agents(agents, out, scratch);
+    return out;
+  }, "One Rejection per agent that fails the input checks (repeated ids included), in agent order.");
+
   py::class_<Scene>(m, "Scene")
       .def(py::init<>())
       .def_readwrite("lanelets", &Scene::lanelets)

@@ -22,6 +22,7 @@
 #include "gohome/fallback.hpp"
 #include "gohome/featurizer.hpp"
 #include "gohome/heatmap.hpp"
+#include "gohome/input_check.hpp"
 #include "gohome/lane_graph.hpp"
 #include "gohome/model.hpp"
 #include "gohome/predictor.hpp"

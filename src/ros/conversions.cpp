@@ -57,21 +57,19 @@ gohome::TrackedObject transform_object(const gohome::TrackedObject& obj,
   return out;
 }
 
-std::optional<std::string> to_core_state(const gohome::TrackedObject& obj, double t,
+std::optional<ObjectFault> to_core_state(const gohome::TrackedObject& obj, double t,
                                          gohome::AgentState& state) {
   const auto& p = obj.pose.position;
   const auto& q = obj.pose.orientation;
   const auto& v = obj.twist.linear;
   const std::string who = "object " + std::to_string(obj.id);
+  // What the core's state does not carry (z, the quaternion) is checked here; the rest by the core.
   if (!finite(p.x) || !finite(p.y) || !finite(p.z))
-    return who + " has a non-finite position";
+    return ObjectFault{gohome::to_string(gohome::InputFault::NonFinite), who + " has a non-finite position"};
   if (!finite(q.x) || !finite(q.y) || !finite(q.z) || !finite(q.w))
-    return who + " has a non-finite orientation";
+    return ObjectFault{gohome::to_string(gohome::InputFault::NonFinite), who + " has a non-finite orientation"};
   const double qn = q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w;
-  if (qn < 1e-6) return who + " has a zero orientation quaternion";
-  if (!finite(v.x) || !finite(v.y)) return who + " has a non-finite velocity";
-  if (!finite(obj.dimensions.x) || !finite(obj.dimensions.y))
-    return who + " has non-finite dimensions";
+  if (qn < 1e-6) return ObjectFault{"zero quaternion", who + " has a zero orientation quaternion"};
   state.t = t;
   state.x = p.x;
   state.y = p.y;
@@ -79,6 +77,11 @@ std::optional<std::string> to_core_state(const gohome::TrackedObject& obj, doubl
   state.vx = v.x;
   state.vy = v.y;
   state.valid = true;
+  gohome::InputFault cause;
+  std::string detail;
+  if (!gohome::check_state(state, cause, detail) ||
+      !gohome::check_size(obj.dimensions.x, obj.dimensions.y, cause, detail))
+    return ObjectFault{gohome::to_string(cause), who + ": " + gohome::to_string(cause) + " (" + detail + ")"};
   return std::nullopt;
 }
 

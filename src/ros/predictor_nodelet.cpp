@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cinttypes>
+#include <cstdio>
 #include <sstream>
 
 #include <nav_msgs/OccupancyGrid.h>
@@ -32,6 +34,28 @@ std::string lower(std::string s) {
   return s;
 }
 
+// A short fingerprint of the model config, so that /diagnostics tells two models apart.
+std::string config_hash(const gohome::ModelConfig& cfg) {
+  uint64_t h = 1469598103934665603ull;  // FNV-1a 64
+  for (unsigned char c : cfg.to_json()) h = (h ^ c) * 1099511628211ull;
+  char buf[20];
+  std::snprintf(buf, sizeof buf, "%016" PRIx64, h);
+  return buf;
+}
+
+// How often waiting tracks messages ask tf2 again. Asking, rather than tf2's transformable
+// callbacks (tf2_ros::MessageFilter), because a transform inserted while a request registers is
+// missed until the next one arrives: in lockstep playback, where the next one waits for this
+// prediction, that lost a message (realdata.test).
+constexpr double kTfRetryPeriod = 0.002;  // s
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  const size_t k = static_cast<size_t>(q * static_cast<double>(v.size() - 1) + 0.5);
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
 }  // namespace
 
 PredictorNodelet::PredictorNodelet() = default;
@@ -47,9 +71,17 @@ void PredictorNodelet::onInit() {
     for (const auto& c : require<std::vector<std::string>>(pnh, "predict_classes"))
       predict_classes_.insert(lower(c));
     predict_rate_ = require<double>(pnh, "predict_rate");
-    const double track_timeout = require<double>(pnh, "track_timeout");
+    track_timeout_ = require<double>(pnh, "track_timeout");
     tf_timeout_ = require<double>(pnh, "tf_timeout");
+    const int tf_queue_size = require<int>(pnh, "tf_queue_size");
     warn_throttle_ = require<double>(pnh, "warn_throttle");
+    diagnostic_period_ = require<double>(pnh, "diagnostic_period");
+    fallback_warn_share_ = require<double>(pnh, "fallback_warn_share");
+    latency_warn_ms_ = require<double>(pnh, "latency_warn_ms");
+    if (!(tf_timeout_ >= 0)) throw std::runtime_error("parameter ~tf_timeout must be >= 0");
+    if (tf_queue_size < 1) throw std::runtime_error("parameter ~tf_queue_size must be >= 1");
+    tf_queue_size_ = static_cast<size_t>(tf_queue_size);
+    if (!(diagnostic_period_ > 0)) throw std::runtime_error("parameter ~diagnostic_period must be > 0");
     options_.max_lane_distance = require<double>(pnh, "max_lane_distance");
     options_.parked_speed = require<double>(pnh, "parked_speed");
     options_.validate();  // once here, rather than rejecting every prediction later
@@ -71,7 +103,9 @@ void PredictorNodelet::onInit() {
 
     predictor_ = std::make_unique<gohome::Predictor>(model_paths, ensemble_weights);
     const gohome::ModelConfig& cfg = predictor_->config();
-    history_ = std::make_unique<TrackHistory>(gohome::Featurizer::history_needed(cfg), track_timeout);
+    history_ = std::make_unique<TrackHistory>(gohome::Featurizer::history_needed(cfg), track_timeout_);
+    model_file_ = model_paths.front();
+    model_config_hash_ = config_hash(cfg);
     std::ostringstream classes;
     for (const auto& c : cfg.classes) classes << c << ' ';
     NODELET_INFO("gohome predictor: model %s (K=%d, %d x %.2f s history, %d x %.2f s future, "
@@ -85,15 +119,26 @@ void PredictorNodelet::onInit() {
 
     tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
     tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_);
+    tf_retry_timer_ = nh.createWallTimer(ros::WallDuration(kTfRetryPeriod), &PredictorNodelet::on_tf_retry,
+                                         this, /*oneshot=*/false, /*autostart=*/false);
     predictions_pub_ = nh.advertise<gohome::PredictionArray>(predictions_topic, 10);
     if (publish_markers_)
       markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>(markers_topic, 10);
     if (publish_heatmap_) heatmap_pub_ = nh.advertise<nav_msgs::OccupancyGrid>(heatmap_topic, 2);
     time_pub_ = nh.advertise<std_msgs::Float64>(time_topic, 10);
     map_sub_ = nh.subscribe(map_topic, 1, &PredictorNodelet::on_map, this);
-    tracks_sub_ = nh.subscribe(tracks_topic, queue_size, &PredictorNodelet::on_tracks, this);
+    tracks_sub_ = nh.subscribe(tracks_topic, queue_size, &PredictorNodelet::on_tracks_received, this);
     if (predict_rate_ > 0)
       timer_ = nh.createTimer(ros::Duration(1.0 / predict_rate_), &PredictorNodelet::on_timer, this);
+
+    latency_ms_.reserve(kLatencyWindow);
+    reported_at_ = ros::WallTime::now();
+    diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
+    diagnostics_->setHardwareID("none");
+    diagnostics_->add("predictor", this, &PredictorNodelet::diagnose);
+    // Wall time: the status must keep coming when /clock stops.
+    diagnostics_timer_ = nh.createTimer(ros::Duration(diagnostic_period_),
+                                        [this](const ros::TimerEvent&) { diagnostics_->force_update(); });
   } catch (const std::exception& e) {
     NODELET_FATAL("gohome predictor cannot start: %s", e.what());
     throw;
@@ -106,6 +151,11 @@ void PredictorNodelet::warn_once(const std::string& cause, const std::string& te
   if (it != last_warning_.end() && (now - it->second).toSec() < warn_throttle_) return;
   last_warning_[cause] = now;
   NODELET_WARN("%s", text.c_str());
+}
+
+void PredictorNodelet::reject(const std::string& cause, const std::string& text) {
+  ++counters_.rejected[cause];
+  warn_once("reject:" + cause, text);
 }
 
 void PredictorNodelet::on_map(const gohome::LaneletMap::ConstPtr& msg) {
@@ -148,6 +198,7 @@ void PredictorNodelet::on_map(const gohome::LaneletMap::ConstPtr& msg) {
     NODELET_INFO("map '%s': %zu lanelets in frame %s", msg->source.c_str(), msg->lanelets.size(),
                  frame.c_str());
   }
+  map_pieces_ = predictor_->graph().pieces().size();
   if (predictor_->graph().empty())
     NODELET_WARN("map '%s' has no usable lanelets (%zu given): every prediction is the physics "
                  "fallback, flagged as such", msg->source.c_str(), msg->lanelets.size());
@@ -159,43 +210,96 @@ void PredictorNodelet::on_map(const gohome::LaneletMap::ConstPtr& msg) {
   have_map_ = true;
 }
 
-void PredictorNodelet::on_tracks(const gohome::TrackedObjectArray::ConstPtr& msg) {
+void PredictorNodelet::on_tracks_received(const gohome::TrackedObjectArray::ConstPtr& msg) {
   std::lock_guard<std::mutex> lock(mutex_);
+  ++counters_.tracks_received;
   if (!have_map_) {
     warn_once("nomap", "no map yet on " + map_sub_.getTopic() + ": tracks are not predicted");
     return;
   }
+  if (waiting_.size() >= tf_queue_size_) {
+    const auto& oldest = waiting_.front().msg;
+    reject("no transform", "no transform " + map_frame_ + " <- " + oldest->header.frame_id + " at t=" +
+                               std::to_string(oldest->header.stamp.toSec()) + ", and " +
+                               std::to_string(tf_queue_size_) + " newer messages wait: oldest dropped");
+    waiting_.pop_front();
+  }
+  waiting_.push_back({msg, ros::WallTime::now() + ros::WallDuration(tf_timeout_)});
+  release_transformable();
+}
+
+void PredictorNodelet::on_tf_retry(const ros::WallTimerEvent&) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  release_transformable();
+}
+
+void PredictorNodelet::release_transformable() {
+  if (!have_map_) waiting_.clear();  // a refused map: nothing to transform into
+  const ros::WallTime now = ros::WallTime::now();
+  for (auto it = waiting_.begin(); it != waiting_.end();) {
+    const auto& msg = it->msg;
+    std::string error;
+    if (tf_buffer_->canTransform(map_frame_, msg->header.frame_id, msg->header.stamp, &error)) {
+      const auto ready = msg;
+      it = waiting_.erase(it);
+      on_tracks(ready);
+    } else if (now >= it->give_up || !ros::ok()) {
+      reject("no transform", "no transform " + map_frame_ + " <- " + msg->header.frame_id + " at t=" +
+                                 std::to_string(msg->header.stamp.toSec()) + " within " +
+                                 std::to_string(tf_timeout_) + " s: tracks message dropped (" + error + ")");
+      it = waiting_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  if (waiting_.empty()) {
+    tf_retry_timer_.stop();
+  } else {
+    tf_retry_timer_.start();  // no-op when running
+  }
+}
+
+void PredictorNodelet::on_tracks(const gohome::TrackedObjectArray::ConstPtr& msg) {
   const std::string& sensor_frame = msg->header.frame_id;
   const ros::Time stamp = msg->header.stamp;
   geometry_msgs::TransformStamped map_from_sensor;
-  // Wall-clock timeout: tf2's own timeout waits on ros::Time, which never ends if /clock stops.
-  const ros::WallTime give_up = ros::WallTime::now() + ros::WallDuration(tf_timeout_);
-  std::string error;
-  while (!tf_buffer_->canTransform(map_frame_, sensor_frame, stamp, &error)) {
-    if (ros::WallTime::now() >= give_up || !ros::ok()) {
-      warn_once("tf:" + sensor_frame,
-                "no transform " + map_frame_ + " <- " + sensor_frame + " at t=" +
-                    std::to_string(stamp.toSec()) + " within " + std::to_string(tf_timeout_) +
-                    " s: tracks message dropped (" + error + ")");
-      return;
-    }
-    error.clear();
-    ros::WallDuration(0.002).sleep();
+  try {  // canTransform said yes, so this does not wait
+    map_from_sensor = tf_buffer_->lookupTransform(map_frame_, sensor_frame, stamp);
+  } catch (const tf2::TransformException& e) {
+    reject("no transform", "no transform " + map_frame_ + " <- " + sensor_frame + " at t=" +
+                               std::to_string(stamp.toSec()) + " (" + e.what() + "): tracks message dropped");
+    return;
   }
-  map_from_sensor = tf_buffer_->lookupTransform(map_frame_, sensor_frame, stamp);
 
   const double t = stamp.toSec();
   const double previous = history_->last_time();
+  // A message that waited for its transform while newer ones went through is late, not a
+  // time jump: it is dropped, and the histories stay. A jump back beyond the track timeout is
+  // a restarted source (a looping bag), which clears them.
+  if (history_->size() > 0 && t < previous && previous - t <= track_timeout_) {
+    reject("late message", "tracks message at t=" + std::to_string(t) + " arrived after t=" +
+                               std::to_string(previous) + " (late transform?): dropped");
+    return;
+  }
   if (history_->begin(t) == TrackHistory::Update::TimeWentBackwards)
     warn_once("time:backwards", "time went backwards from " + std::to_string(previous) + " to " +
                                     std::to_string(t) + " (looping bag?): track history cleared");
+  ++counters_.tracks_used;
   current_targets_.clear();
   classification_.clear();
+  seen_in_message_.clear();
+  for (const auto& raw : msg->objects) ++seen_in_message_[raw.id];
   for (const auto& raw : msg->objects) {
+    if (seen_in_message_[raw.id] > 1) {  // which of them is the object cannot be told
+      reject("duplicate id", "object " + std::to_string(raw.id) + " appears " +
+                                 std::to_string(seen_in_message_[raw.id]) +
+                                 " times in one message: all of them skipped");
+      continue;
+    }
     const gohome::TrackedObject obj = transform_object(raw, map_from_sensor);
     gohome::AgentState state;
-    if (auto why = to_core_state(obj, t, state)) {
-      warn_once("bad:" + std::to_string(obj.id), *why + ": object skipped");
+    if (auto fault = to_core_state(obj, t, state)) {
+      reject(fault->cause, fault->message + ": object skipped");
       continue;
     }
     const std::string cls_name = lower(obj.classification);
@@ -203,12 +307,6 @@ void PredictorNodelet::on_tracks(const gohome::TrackedObjectArray::ConstPtr& msg
     if (cls == gohome::AgentClass::Unknown && cls_name != "unknown")
       warn_once("class:" + cls_name, "object " + std::to_string(obj.id) + " has unknown class '" +
                                          obj.classification + "': kept as context, not predicted");
-    if (classification_.count(obj.id)) {
-      warn_once("dup:" + std::to_string(obj.id),
-                "object " + std::to_string(obj.id) + " appears twice in one message: last kept");
-      current_targets_.erase(std::remove(current_targets_.begin(), current_targets_.end(), obj.id),
-                             current_targets_.end());
-    }
     history_->add(obj.id, cls, obj.dimensions.x, obj.dimensions.y, state);
     classification_[obj.id] = cls_name;
     if (cls != gohome::AgentClass::Unknown && predict_classes_.count(cls_name))
@@ -230,7 +328,10 @@ void PredictorNodelet::predict_and_publish() {
   const double t_now = history_->last_time();
   std::vector<gohome::Prediction> preds;
   try {
-    preds = predictor_->predict(history_->agents(), t_now, current_targets_, options_);
+    // Agents the core refuses are left out of the scene and named; the rest are served.
+    preds = predictor_->predict(history_->agents(), t_now, current_targets_, options_, rejected_);
+    for (const gohome::Rejection& r : rejected_)
+      reject(gohome::to_string(r.cause), "object " + gohome::to_string(r) + ": not used in this prediction");
   } catch (const gohome::InputError& e) {
     warn_once(std::string("predict:") + e.what(),
               std::string("prediction skipped, nothing published: ") + e.what());
@@ -258,6 +359,71 @@ void PredictorNodelet::predict_and_publish() {
   std_msgs::Float64 ms;
   ms.data = (ros::WallTime::now() - start).toSec() * 1e3;
   time_pub_.publish(ms);
+
+  ++counters_.predictions;
+  counters_.targets += preds.size();
+  for (const auto& p : preds) counters_.fallbacks += p.fallback;
+  if (latency_ms_.size() < kLatencyWindow) {
+    latency_ms_.push_back(ms.data);
+  } else {
+    latency_ms_[latency_next_] = ms.data;
+    latency_next_ = (latency_next_ + 1) % kLatencyWindow;
+  }
+}
+
+void PredictorNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  using diagnostic_msgs::DiagnosticStatus;
+  const ros::WallTime now = ros::WallTime::now();
+  const double period = std::max(1e-6, (now - reported_at_).toSec());
+  const Counters& c = counters_;
+  const Counters& r = reported_;
+  const uint64_t targets = c.targets - r.targets, fallbacks = c.fallbacks - r.fallbacks;
+  const double fallback_share = targets ? static_cast<double>(fallbacks) / static_cast<double>(targets) : 0.0;
+  const double p50 = percentile(latency_ms_, 0.5), p99 = percentile(latency_ms_, 0.99);
+  std::string rejected_now;
+  for (const auto& [cause, n] : c.rejected) {
+    const auto it = r.rejected.find(cause);
+    const uint64_t since = n - (it == r.rejected.end() ? 0 : it->second);
+    if (since) rejected_now += (rejected_now.empty() ? "" : ", ") + cause + ": " + std::to_string(since);
+  }
+
+  status.add("model file", model_file_);
+  status.add("model config hash", model_config_hash_);
+  status.add("map", have_map_ ? map_source_ : std::string("(none)"));
+  status.add("map frame", map_frame_);
+  status.add("map lanelets", map_lanelets_);
+  status.add("map lane pieces", map_pieces_);
+  status.addf("tracks rate [Hz]", "%.2f", static_cast<double>(c.tracks_received - r.tracks_received) / period);
+  status.addf("prediction rate [Hz]", "%.2f", static_cast<double>(c.predictions - r.predictions) / period);
+  status.addf("latency p50 [ms]", "%.2f", p50);
+  status.addf("latency p99 [ms]", "%.2f", p99);
+  status.addf("fallback share", "%.3f", fallback_share);
+  status.add("targets predicted (total)", c.targets);
+  for (const auto& [cause, n] : c.rejected) status.add("rejected (total): " + cause, n);
+
+  if (!have_map_) {
+    status.summary(DiagnosticStatus::ERROR, "no map received on " + map_sub_.getTopic());
+  } else if (map_pieces_ == 0) {
+    status.summary(DiagnosticStatus::ERROR, "map '" + map_source_ + "' has no usable lanelet: "
+                                            "every prediction is the physics fallback");
+  } else if (c.tracks_received == r.tracks_received) {
+    status.summary(DiagnosticStatus::WARN, "no tracks on " + tracks_sub_.getTopic() + " in the last " +
+                                           std::to_string(period) + " s");
+  } else if (c.tracks_used == r.tracks_used) {
+    status.summary(DiagnosticStatus::WARN, "tracks arrive but none was usable (rejected: " +
+                                           (rejected_now.empty() ? std::string("none") : rejected_now) + ")");
+  } else if (!rejected_now.empty()) {
+    status.summary(DiagnosticStatus::WARN, "inputs rejected in the last period: " + rejected_now);
+  } else if (targets && fallback_share > fallback_warn_share_) {
+    status.summaryf(DiagnosticStatus::WARN, "%.0f %% of the targets got the physics fallback", 100 * fallback_share);
+  } else if (p99 > latency_warn_ms_) {
+    status.summaryf(DiagnosticStatus::WARN, "prediction latency p99 %.1f ms above %.1f ms", p99, latency_warn_ms_);
+  } else {
+    status.summary(DiagnosticStatus::OK, "predicting");
+  }
+  reported_ = counters_;
+  reported_at_ = now;
 }
 
 }  // namespace gohome_ros

@@ -47,6 +47,7 @@ TEST(LaneGraph, BadLaneletsAreSkippedWithOneWarningEach) {
   ls.push_back(inf_bound);
   ls.push_back(straight(7, {5, 5}, {5, 5}, 3.5));  // zero length
   ls.push_back(straight(3, {100, 0}, {140, 0}, 3.5));  // duplicate id
+  ls.push_back(straight(8, {0, 20}, {2e7, 20}, 3.5));  // finite, but no map spans 20 000 km
 
   const LaneGraph g = LaneGraph::build(ls, ModelConfig());
   const auto& w = g.warnings();
@@ -56,11 +57,12 @@ TEST(LaneGraph, BadLaneletsAreSkippedWithOneWarningEach) {
   EXPECT_EQ(count_containing(w, "lanelet 5 skipped", "non-finite"), 1u);
   EXPECT_EQ(count_containing(w, "lanelet 6 skipped", "left_bound"), 1u);
   EXPECT_EQ(count_containing(w, "lanelet 7 skipped", "zero length"), 1u);
+  EXPECT_EQ(count_containing(w, "lanelet 8 skipped", "coordinate beyond 1e+07 m in centerline"), 1u);
   EXPECT_EQ(count_containing(w, "lanelet 3", "duplicate"), 1u);
   EXPECT_EQ(count_containing(w, "lanelet 1: successor 99", "unknown"), 1u);
   EXPECT_EQ(count_containing(w, "lanelet 1: successor 2", "skipped"), 1u);
   EXPECT_EQ(count_containing(w, "lanelet 1: left neighbour 4", "skipped"), 1u);
-  EXPECT_EQ(w.size(), 9u);
+  EXPECT_EQ(w.size(), 10u);
 
   // Lanelets 1 and 3 (first occurrence, at x 20..40) remain: 2 pieces each.
   ASSERT_EQ(g.pieces().size(), 4u);

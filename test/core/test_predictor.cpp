@@ -360,3 +360,127 @@ TEST_F(PredictorTest, ScenePredictSetsTheMapFromTheScene) {
 }
 
 }  // namespace
+
+namespace {
+
+// A copy of agent `of`, 3 m to its left, under a new id: near enough to be in its features.
+Agent neighbour_of(const Agent& of, int64_t id) {
+  Agent a = of;
+  a.id = id;
+  for (AgentState& s : a.history) {
+    s.x -= 3 * std::sin(s.yaw);
+    s.y += 3 * std::cos(s.yaw);
+  }
+  return a;
+}
+
+void expect_same(const std::vector<Prediction>& a, const std::vector<Prediction>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].agent_id, b[i].agent_id);
+    ASSERT_EQ(a[i].modes.size(), b[i].modes.size());
+    for (size_t m = 0; m < a[i].modes.size(); ++m) {
+      EXPECT_EQ(a[i].modes[m].probability, b[i].modes[m].probability);
+      EXPECT_EQ(a[i].modes[m].points, b[i].modes[m].points);
+    }
+  }
+}
+
+bool differ(const std::vector<Prediction>& a, const std::vector<Prediction>& b) {
+  for (size_t i = 0; i < a.size(); ++i)
+    for (size_t m = 0; m < a[i].modes.size(); ++m)
+      if (a[i].modes[m].points != b[i].modes[m].points ||
+          a[i].modes[m].probability != b[i].modes[m].probability)
+        return true;
+  return false;
+}
+
+}  // namespace
+
+TEST_F(PredictorTest, ABadAgentChangesNoOtherPrediction) {
+  Predictor predictor({*weights_});
+  predictor.set_map(scene_->lanelets);
+  const auto ids = live_vehicles(predictor);
+  const auto without = predictor.predict(scene_->agents, kNow, ids);
+  const Agent good = neighbour_of(agent(ids.front()), 900);
+  {  // The neighbour matters when it is good, so the checks below can fail.
+    std::vector<Agent> agents = scene_->agents;
+    agents.push_back(good);
+    ASSERT_TRUE(differ(predictor.predict(agents, kNow, ids), without));
+  }
+  // Each fault sits in a history step that the features read (0.5 s before t_now).
+  const size_t k = [&] {
+    for (size_t i = 0; i < good.history.size(); ++i)
+      if (std::abs(good.history[i].t - (kNow - 0.5)) < 1e-6) return i;
+    return good.history.size();
+  }();
+  ASSERT_LT(k, good.history.size());
+  struct Fault {
+    InputFault cause;
+    void (*apply)(Agent&, size_t);
+  };
+  const Fault faults[] = {
+      {InputFault::NonFinite, [](Agent& a, size_t i) { a.history[i].x = std::nan(""); }},
+      {InputFault::NonFinite, [](Agent& a, size_t i) { a.history[i].vy = INFINITY; }},
+      {InputFault::OutOfBounds, [](Agent& a, size_t i) { a.history[i].y = 1e30; }},
+      {InputFault::OutOfBounds, [](Agent& a, size_t i) { a.history[i].vx = 400; }},
+      {InputFault::TimeOrder, [](Agent& a, size_t i) { a.history[i].t = a.history[i - 2].t; }},
+      {InputFault::BadSize, [](Agent& a, size_t) { a.width = -1; }},
+  };
+  for (const Fault& f : faults) {
+    std::vector<Agent> agents = scene_->agents;
+    agents.insert(agents.begin() + 1, good);
+    f.apply(agents[1], k);
+    std::vector<Rejection> rejected;
+    const auto served = predictor.predict(agents, kNow, ids, PredictOptions{}, rejected);
+    ASSERT_EQ(rejected.size(), 1u) << to_string(f.cause);
+    EXPECT_EQ(rejected[0].agent_id, 900);
+    EXPECT_EQ(rejected[0].cause, f.cause);
+    expect_same(served, without);
+    try {
+      predictor.predict(agents, kNow, ids);
+      ADD_FAILURE() << "the strict predict took a bad agent: " << to_string(f.cause);
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("agent 900: " + std::string(to_string(f.cause))), std::string::npos)
+          << e.what();
+    }
+  }
+}
+
+TEST_F(PredictorTest, BadOrAmbiguousTargetsGetNoPredictionAndTheRestAreServed) {
+  Predictor predictor({*weights_});
+  predictor.set_map(scene_->lanelets);
+  const auto ids = live_vehicles(predictor);
+  ASSERT_GE(ids.size(), 3u);
+  const std::vector<int64_t> rest(ids.begin() + 2, ids.end());
+  std::vector<Agent> without_bad;
+  for (const Agent& a : scene_->agents)
+    if (a.id != ids[0] && a.id != ids[1]) without_bad.push_back(a);
+  const auto expected = predictor.predict(without_bad, kNow, rest);
+  ASSERT_TRUE(differ(expected, predictor.predict(scene_->agents, kNow, rest)));  // so this can fail
+
+  std::vector<Agent> agents;
+  for (const Agent& a : scene_->agents) {
+    agents.push_back(a);
+    if (a.id == ids[0]) agents.back().history.back().yaw = std::nan("");
+  }
+  agents.push_back(agent(ids[1]));  // ids[1] twice: which one is meant cannot be told
+  agents.back().history.front().x += 50;
+  std::vector<Rejection> rejected;
+  const auto served = predictor.predict(agents, kNow, ids, PredictOptions{}, rejected);
+  expect_same(served, expected);
+  ASSERT_EQ(rejected.size(), 3u);
+  EXPECT_EQ(rejected[0].agent_id, ids[0]);
+  EXPECT_EQ(rejected[0].cause, InputFault::NonFinite);
+  for (int r : {1, 2}) {
+    EXPECT_EQ(rejected[r].agent_id, ids[1]);
+    EXPECT_EQ(rejected[r].cause, InputFault::DuplicateId);
+  }
+  // A target without a state at t_now is a rejection here, not an error for the whole call.
+  const auto late = predictor.predict(scene_->agents, 1e6, {ids[0]}, PredictOptions{}, rejected);
+  EXPECT_TRUE(late.empty());
+  ASSERT_EQ(rejected.size(), 1u);
+  EXPECT_EQ(rejected[0].cause, InputFault::NoStateNow);
+  // An id that is nowhere is the caller's mistake.
+  EXPECT_THROW(predictor.predict(scene_->agents, kNow, {-1}, PredictOptions{}, rejected), InputError);
+}

@@ -2,3 +2,4 @@
 warn_throttle: 0.0
 lcm_enabled: false
 tf_timeout: 0.1
+tf_queue_size: 2

@@ -5,3 +5,4 @@ lcm_enabled: false
 # In lockstep the transform is on /tf before the tracks message; a long wait only matters on a
 # loaded machine, where the tracks may overtake it (a dropped message would be a lockstep timeout).
 tf_timeout: 2.0
+tf_queue_size: 20

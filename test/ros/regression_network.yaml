@@ -3,3 +3,4 @@
 # machine the tracks may overtake it; a dropped message would be a lockstep timeout).
 lcm_enabled: false
 tf_timeout: 2.0
+tf_queue_size: 20

@@ -82,10 +82,27 @@ class BadInput(unittest.TestCase):
                                "unknown class of object 4")
         self.expect_log("unknown class 'spaceship'")
 
-        stamp = self.send(frame="lidar_without_tf")
+        far = obj(5, self.x, 0.0)
+        far.pose.position.y = 1e30
+        self.expect_prediction(self.send([far]), [1, 3], "absurd coordinate of object 5")
+        self.expect_log("object 5: value beyond the input bounds (")
+
+        twice = [obj(6, self.x + 20, 0.0), obj(6, self.x + 40, 0.0)]
+        msg = self.expect_prediction(self.send(twice), [1, 3], "object 6 twice in one message")
+        self.expect_log("object 6 appears 2 times in one message")
+
+        late = msg.header.stamp - rospy.Duration(0.3)
+        self.send(stamp=late)
+        self.expect_log("late transform?): dropped")
+        time.sleep(0.3)
+        self.assertEqual(self.preds.with_stamp(late), [], "predicted a late message")
+
+        # Each waits for its transform (tf_timeout 0.1 s, tf_queue_size 2), then is dropped.
+        stamps = [self.send(frame="lidar_without_tf") for _ in range(3)]
         self.expect_log("no transform map <- lidar_without_tf")
         time.sleep(0.5)
-        self.assertEqual(self.preds.with_stamp(stamp), [], "predicted a message without TF")
+        for stamp in stamps:
+            self.assertEqual(self.preds.with_stamp(stamp), [], "predicted a message without TF")
         self.expect_prediction(self.send(), [1, 3], "after a missing TF")
 
         empty = LaneletMap()

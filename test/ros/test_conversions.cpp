@@ -102,8 +102,9 @@ TEST(Conversions, NonFiniteObjectIsRejectedByName) {
   gohome::AgentState s;
   const auto why = gohome_ros::to_core_state(obj, 1.0, s);
   ASSERT_TRUE(why.has_value());
-  EXPECT_NE(why->find("object 42"), std::string::npos);
-  EXPECT_NE(why->find("position"), std::string::npos);
+  EXPECT_NE(why->message.find("object 42"), std::string::npos);
+  EXPECT_NE(why->message.find("position"), std::string::npos);
+  EXPECT_EQ(why->cause, gohome::to_string(gohome::InputFault::NonFinite));
   obj.pose.position.x = 3;
   obj.pose.orientation = yaw_q(0.5);
   obj.twist.linear.y = 1.5;
@@ -112,6 +113,43 @@ TEST(Conversions, NonFiniteObjectIsRejectedByName) {
   EXPECT_NEAR(s.yaw, 0.5, 1e-9);
   EXPECT_EQ(s.vy, 1.5);
   EXPECT_EQ(s.t, 1.0);
+}
+
+TEST(Conversions, ObjectsFailTheCoresInputBounds) {
+  // The same bounds as every other input path (gohome/input_check.hpp), with the value named.
+  struct Case {
+    const char* what;
+    void (*apply)(gohome::TrackedObject&);
+    gohome::InputFault cause;
+    const char* detail;
+  };
+  const Case cases[] = {
+      {"huge x", [](gohome::TrackedObject& o) { o.pose.position.x = 1e30; }, gohome::InputFault::OutOfBounds, "x = 1e+30"},
+      {"fast", [](gohome::TrackedObject& o) { o.twist.linear.x = 300; }, gohome::InputFault::OutOfBounds, "vx = 300"},
+      {"nan vy", [](gohome::TrackedObject& o) { o.twist.linear.y = std::nan(""); }, gohome::InputFault::NonFinite, "vy = nan"},
+      {"long", [](gohome::TrackedObject& o) { o.dimensions.x = 80; }, gohome::InputFault::BadSize, "length = 80"},
+      {"negative width", [](gohome::TrackedObject& o) { o.dimensions.y = -2; }, gohome::InputFault::BadSize, "width = -2"},
+  };
+  for (const Case& c : cases) {
+    gohome::TrackedObject obj;
+    obj.id = 7;
+    obj.pose.orientation.w = 1;
+    obj.dimensions.x = 4.5;
+    obj.dimensions.y = 1.8;
+    c.apply(obj);
+    gohome::AgentState s;
+    const auto fault = gohome_ros::to_core_state(obj, 1.0, s);
+    ASSERT_TRUE(fault.has_value()) << c.what;
+    EXPECT_EQ(fault->cause, gohome::to_string(c.cause)) << c.what;
+    EXPECT_NE(fault->message.find("object 7"), std::string::npos) << fault->message;
+    EXPECT_NE(fault->message.find(c.detail), std::string::npos) << fault->message;
+  }
+  gohome::TrackedObject ok;
+  ok.pose.orientation.w = 1;
+  ok.pose.position.x = 5e6;  // UTM-sized
+  ok.dimensions.x = 0;       // unknown size
+  gohome::AgentState s;
+  EXPECT_FALSE(gohome_ros::to_core_state(ok, 1.0, s).has_value());
 }
 
 TEST(Conversions, PredictionStampsYawAndLcmMirror) {

@@ -5,7 +5,8 @@
 Metrics per dataset and cut-off k (docs/metrics.md) as a markdown table on stdout, and with --out
 as JSON. The horizon is the predictions' (T steps); a target needs T future samples to count.
 Predictions without a matching target, and targets with ground truth but no prediction, are
-counted in the report.
+counted in the report. Tracks that fail the core's input checks are left out of the ground
+truth, listed in the report and on stderr (one line per cause), and the exit status is then 2.
 """
 from __future__ import annotations
 
@@ -21,7 +22,8 @@ import numpy as np
 
 from .datasets import DatasetError, WindowSpec, ground_truth, scenario_samples
 from .metrics import aggregate, target_metrics
-from .predict import HEADER, UsageError, add_input_args, load_inputs
+from .featurizer import without_bad_tracks
+from .predict import HEADER, UsageError, add_input_args, load_inputs, rejection_lines
 
 Key = Tuple[str, str, int]  # dataset, sample_id, track_id
 
@@ -147,9 +149,18 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             raise UsageError("--k values must be >= 1")
         preds = read_predictions(args.predictions)
         scenarios, report = load_inputs(args)
-        result = evaluate(preds, scenarios, args.k, args.stride)
+        # The ground truth passes the core's input checks too (the same ones gohome-predict
+        # applies): a non-finite future would turn every metric it enters into NaN.
+        rejections, clean = [], []
+        for sc in scenarios:
+            kept, rejected = without_bad_tracks(sc)
+            clean.append(kept)
+            rejections.extend((sc.name, r) for r in rejected)
+        result = evaluate(preds, clean, args.k, args.stride)
         result["read_report"] = {"dropped": dict(report.dropped), "flagged": dict(report.flagged),
                                  "notes": report.notes}
+        result["rejected_tracks"] = [{"scenario": name, "track_id": int(r.agent_id), "cause": r.cause_name,
+                                      "detail": r.detail} for name, r in rejections]
     except (UsageError, DatasetError) as e:
         print(f"gohome-eval: error: {e}", file=sys.stderr)
         return 2
@@ -157,7 +168,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(result, indent=2))
-    return 0
+    for line in rejection_lines(rejections):
+        print(f"gohome-eval: error: {line}", file=sys.stderr)
+    return 2 if rejections else 0
 
 
 if __name__ == "__main__":

@@ -6,8 +6,8 @@ training configs only list overrides. Everything in the features comes from the 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
-from typing import Dict, List, Mapping, Optional, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -68,6 +68,17 @@ def to_core_agents(tracks: Sequence[Track]) -> "_core.AgentList":
             np.asarray(tr.yaw, dtype=np.float64), np.asarray(tr.vxy, dtype=np.float64).reshape(-1, 2),
             np.asarray(tr.valid, dtype=bool)))
     return agents
+
+
+def without_bad_tracks(scenario: Scenario) -> Tuple[Scenario, List["_core.Rejection"]]:
+    """The scenario less its tracks that fail the core's input checks (_core.check_agents:
+    non-finite or out-of-bound values, times not increasing, bad sizes, repeated ids), and the
+    core's Rejection of each. The scenario itself is returned when every track passes."""
+    rejected = list(_core.check_agents(to_core_agents(scenario.tracks)))
+    if not rejected:
+        return scenario, []
+    bad = {int(r.agent_id) for r in rejected}
+    return replace(scenario, tracks=[t for t in scenario.tracks if int(t.id) not in bad]), rejected
 
 
 def scenario_from_core(scene: "_core.Scene", dataset: str, name: str, dt: float) -> Scenario:

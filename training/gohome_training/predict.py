@@ -6,6 +6,11 @@
 CSV format and sample ids: docs/predictions.md. Backends: cpp (the C++ Predictor through
 gohome_training._core), torch (gohome_training.modules.gohome), cv (constant velocity), lane
 (lane following); the two baselines need no weights.
+
+Exit status 0 when every input was served. 2 on bad use, or when part of the input was bad:
+tracks failing the core's input checks (docs/reliability.md, "Input bounds") are left out, and
+a scenario whose map has no usable lanelet is skipped; the rest is still predicted and written,
+and stderr has one line per cause.
 """
 from __future__ import annotations
 
@@ -39,6 +44,18 @@ class UsageError(Exception):
     """Bad command-line use; main() prints it and exits 2."""
 
 
+class ScenarioSkipped(Exception):
+    """A scenario the backend cannot serve (e.g. its map has no usable lanelet); main() skips it,
+    says why, serves the others and exits 2."""
+
+
+def require_usable_map(scenario: Scenario, graph) -> None:
+    if graph.empty():
+        first = "; ".join(graph.warnings[:3])
+        raise ScenarioSkipped(f"{scenario.name}: map has no usable lanelet ({len(scenario.lanelets)} "
+                              f"lanelets given{': ' + first if first else ''})")
+
+
 # ---------------------------------------------------------------- backends
 class BaselineBackend:
     def __init__(self, kind: str, future_steps: int, max_modes: int = 6):
@@ -53,6 +70,8 @@ class BaselineBackend:
             if self.kind == "cv":
                 modes, probs = constant_velocity(s, self.future_steps, scenario.dt)
             else:
+                if not scenario.lanelets:
+                    raise ScenarioSkipped(f"{scenario.name}: no lanelets for the lane baseline")
                 key = id(scenario.lanelets)
                 if key not in self._followers:
                     self._followers = {key: LaneFollower(scenario.lanelets, self.max_modes)}
@@ -75,6 +94,7 @@ class CppBackend:
         self.future_steps, self.dt = int(cfg.future_steps), float(cfg.dt)
         self._map_key = None
         self.fallbacks = 0
+        self.rejections: List[Tuple[str, object]] = []  # (scenario, _core.Rejection)
 
     def predict(self, scenario: Scenario, samples: Sequence[Sample]) -> List[Prediction]:
         if abs(scenario.dt - self.dt) > 1e-9:
@@ -82,16 +102,20 @@ class CppBackend:
         if self._map_key != id(scenario.lanelets):
             self.predictor.set_map(self._conv.to_core_lanelets(scenario.lanelets))
             self._map_key = id(scenario.lanelets)
+        require_usable_map(scenario, self.predictor.graph)
         agents = self._conv.to_core_agents(scenario.tracks)
         out = []
         by_time: Dict[float, List[Sample]] = OrderedDict()
         for s in samples:
             by_time.setdefault(s.t_now, []).append(s)
         for t_now, group in by_time.items():
-            preds = self.predictor.predict(agents, t_now, [s.target_id for s in group])
+            preds, rejected = self.predictor.predict_or_reject(agents, t_now, [s.target_id for s in group])
+            self.rejections.extend((scenario.name, r) for r in rejected)
             by_id = {int(p.agent_id): p for p in preds}
             for s in group:
-                p = by_id[s.target_id]
+                p = by_id.get(s.target_id)
+                if p is None:  # rejected by the core, listed above
+                    continue
                 self.fallbacks += bool(p.fallback)
                 modes = np.stack([np.asarray(m.points, float) for m in p.modes])
                 probs = np.array([float(m.probability) for m in p.modes])
@@ -141,6 +165,7 @@ class TorchBackend:
 
     def predict(self, scenario: Scenario, samples: Sequence[Sample]) -> List[Prediction]:
         torch = self._torch
+        require_usable_map(scenario, self.featurizer.scenario(scenario).graph)
         out = []
         for s in samples:
             f = self.featurizer.featurize(s)
@@ -236,35 +261,63 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def rejection_lines(rejections: Sequence[Tuple[str, object]], max_examples: int = 3) -> List[str]:
+    """One line per cause: how many agents, and the first few with scenario, track and value."""
+    by_cause: Dict[str, List[str]] = OrderedDict()
+    for scenario, r in rejections:
+        detail = f": {r.detail}" if r.detail else ""
+        by_cause.setdefault(r.cause_name, []).append(f"{scenario} track {r.agent_id}{detail}")
+    return [f"rejected {len(items)} agent(s): {cause} (e.g. {'; '.join(items[:max_examples])})"
+            for cause, items in by_cause.items()]
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     from tqdm import tqdm
+    from .featurizer import without_bad_tracks
 
     args = build_parser().parse_args(argv)
+    rejections: List[Tuple[str, object]] = []   # (scenario, _core.Rejection)
+    skipped: List[str] = []
     try:
         backend = make_backend(args)
         scenarios, report = load_inputs(args)
         if report.total_dropped or report.flagged or report.notes:
             print(report.summary(), file=sys.stderr)
         spec = WindowSpec(stride=args.stride)
-        work = [(sc, scenario_samples(sc, spec, require_future=False)) for sc in scenarios]
+        work = []
+        for sc in scenarios:
+            # The core's checks at the border, for every backend: a bad track leaves the scene
+            # before any target is featurized, so it changes no other prediction.
+            clean, rejected = without_bad_tracks(sc)
+            rejections.extend((sc.name, r) for r in rejected)
+            work.append((clean, scenario_samples(clean, spec, require_future=False)))
         total = sum(len(s) for _, s in work)
         if total == 0:
-            raise UsageError("no targets in the inputs")
+            raise UsageError("no targets in the inputs" + (" that pass the input checks" if rejections else ""))
 
         def run() -> Iterator[Prediction]:
             with tqdm(total=total, desc="predict", unit="sample", disable=None) as bar:
                 for sc, samples in work:
                     if samples:
-                        yield from backend.predict(sc, samples)
+                        try:
+                            yield from backend.predict(sc, samples)
+                        except ScenarioSkipped as e:
+                            skipped.append(str(e))
                         bar.update(len(samples))
 
         n = write_predictions(run(), args.out)
     except (UsageError, DatasetError) as e:
+        for line in rejection_lines(rejections):
+            print(f"gohome-predict: {line}", file=sys.stderr)
         print(f"gohome-predict: error: {e}", file=sys.stderr)
         return 2
+    rejections.extend(getattr(backend, "rejections", []))
     extra = f", {backend.fallbacks} physics fallbacks" if getattr(backend, "fallbacks", 0) else ""
     print(f"gohome-predict: {n} targets from {len(scenarios)} scenarios -> {args.out}{extra}", file=sys.stderr)
-    return 0
+    problems = rejection_lines(rejections) + [f"skipped scenario {s}" for s in skipped]
+    for line in problems:
+        print(f"gohome-predict: error: {line}", file=sys.stderr)
+    return 2 if problems else 0
 
 
 if __name__ == "__main__":

@@ -81,7 +81,10 @@ def _load(path: Path, extra: Sequence[str]) -> pd.DataFrame:
     for col in list(extra) + REQUIRED_NUMERIC + OPTIONAL_NUMERIC:
         raw = df[col].str.strip()
         val = pd.to_numeric(raw, errors="coerce")
-        bad = val.isna() & ((raw != "") | (col in REQUIRED_NUMERIC or col in extra))
+        # A literal NaN is a number, if not a finite one: it is kept for the core's input checks,
+        # which reject the track it is in (optional columns: missing, like an empty field).
+        nan_text = raw.str.lower().isin(["nan", "+nan", "-nan"])
+        bad = val.isna() & ~nan_text & ((raw != "") | (col in REQUIRED_NUMERIC or col in extra))
         if bad.any():
             i = int(np.argmax(bad.to_numpy()))
             raise DatasetError(path, f"row {i + 2}", f"column {col}: {df[col].iloc[i]!r} is not a number")
