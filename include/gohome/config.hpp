@@ -10,6 +10,19 @@ namespace gohome {
 
 constexpr int kFormatVersion = 1;
 constexpr int kMaxMeanShiftSteps = 50;  // ModelConfig::sampler_mean_shift_steps
+// Upper bounds of the sizes a config may give, far above any real model. The buffers a Predictor
+// allocates follow from these sizes, so a corrupt or crafted weights file must not name 1e9 lanes.
+struct ConfigLimits {
+  static constexpr int max_width = 4096;         // channels, cell_hidden, mlp_hidden
+  static constexpr int max_steps = 1000;         // hist_steps, future_steps
+  static constexpr int max_lanes = 4096;         // max_lanes (and top_k <= max_lanes)
+  static constexpr int max_agents = 1024;
+  static constexpr int max_lane_points = 256;
+  static constexpr int max_raster_cells = 65536;  // raster rows x cols
+  static constexpr int max_raster_channels = 256;
+  static constexpr long long max_heatmap_pixels = 2048LL * 2048;
+  static constexpr int max_modes = 64;
+};
 constexpr int kLanePointDim = 5;   // x, y, tx, ty, width
 constexpr int kAgentStepDim = 6;   // x, y, speed, cos(yaw), sin(yaw), valid
 constexpr int kTargetStepDim = 3;  // x, y, valid

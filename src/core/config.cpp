@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -77,6 +78,12 @@ void require_multiple(const char* key, double length, const char* res_key, doubl
     fail(key, "must be a positive multiple of '" + std::string(res_key) + "'");
 }
 
+void require_at_most(const char* key, long long v, long long bound) {
+  if (v > bound)
+    fail(key, "is " + std::to_string(v) + ", above the bound " + std::to_string(bound) +
+                  " (a corrupt file? ConfigLimits in config.hpp)");
+}
+
 }  // namespace
 
 void ModelConfig::validate() const {
@@ -103,8 +110,9 @@ void ModelConfig::validate() const {
   require_positive("cell_hidden", cell_hidden);
   require_positive("heatmap_rows", heatmap_rows);
   require_positive("heatmap_cols", heatmap_cols);
-  if (static_cast<long long>(heatmap_rows) * heatmap_cols > std::numeric_limits<int32_t>::max())
-    fail("heatmap_rows", "times 'heatmap_cols' overflows a pixel index");
+  if (static_cast<long long>(heatmap_rows) * heatmap_cols > ConfigLimits::max_heatmap_pixels)
+    fail("heatmap_rows", "times 'heatmap_cols' is above the bound " +
+                             std::to_string(ConfigLimits::max_heatmap_pixels) + " pixels (ConfigLimits)");
   require_positive("heatmap_resolution", heatmap_resolution);
   require_finite("heatmap_origin_x", heatmap_origin_x);
   require_finite("heatmap_origin_y", heatmap_origin_y);
@@ -117,6 +125,22 @@ void ModelConfig::validate() const {
   require_positive("num_modes", num_modes);
   require_positive("mlp_hidden", mlp_hidden);
   require_positive("feature_scale", feature_scale);
+  using L = ConfigLimits;
+  for (auto [key, v] : {std::pair<const char*, int>{"channels", channels}, {"cell_hidden", cell_hidden},
+                        {"mlp_hidden", mlp_hidden}})
+    require_at_most(key, v, L::max_width);
+  require_at_most("hist_steps", hist_steps, L::max_steps);
+  require_at_most("future_steps", future_steps, L::max_steps);
+  require_at_most("max_lanes", max_lanes, L::max_lanes);
+  require_at_most("top_k", top_k, max_lanes);
+  require_at_most("max_agents", max_agents, L::max_agents);
+  require_at_most("lane_points", lane_points, L::max_lane_points);
+  require_at_most("raster_channels", raster_channels, L::max_raster_channels);
+  require_at_most("num_modes", num_modes, L::max_modes);
+  const double raster_cells_now = std::round(raster_length / raster_resolution) * std::round(raster_width / raster_resolution);
+  if (raster_cells_now > L::max_raster_cells)
+    fail("raster_length", "times 'raster_width' gives " + std::to_string(static_cast<long long>(raster_cells_now)) +
+                              " raster cells, above the bound " + std::to_string(L::max_raster_cells) + " (ConfigLimits)");
   if (classes.empty()) fail(kClassesKey, "must list at least one agent class");
   for (const auto& c : classes)
     if (c.empty()) fail(kClassesKey, "must not contain an empty name");

@@ -1,5 +1,6 @@
 #include "gohome/weights.hpp"
 
+#include <algorithm>
 #include <cstring>
 #include <fstream>
 #include <set>
@@ -200,6 +201,16 @@ WeightsFile WeightsFile::load(const std::string& path) {
     if (offsets.size() != 2 || offsets[0] > offsets[1])
       fail(path, "tensor '" + name + "': data_offsets " + shape_str(offsets) +
                      " is not [begin, end] with begin <= end");
+    // The shape's size, bounded by the file before anything multiplies or allocates it.
+    uint64_t values = 1;
+    const bool empty = std::find(t.shape.begin(), t.shape.end(), 0) != t.shape.end();
+    for (int64_t d : t.shape) {
+      if (empty) break;
+      if (values > data_size / sizeof(float) / static_cast<uint64_t>(d))
+        fail(path, "tensor '" + name + "': shape " + shape_str(t.shape) + " holds more values than the " +
+                       std::to_string(data_size) + " data bytes of the file");
+      values *= static_cast<uint64_t>(d);
+    }
     const uint64_t begin = static_cast<uint64_t>(offsets[0]), end = static_cast<uint64_t>(offsets[1]);
     if (end > data_size)
       fail(path, "truncated: tensor '" + name + "' data_offsets " + shape_str(offsets) +

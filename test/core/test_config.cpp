@@ -172,6 +172,39 @@ TEST(Config, ValidateNamesTheInconsistentField) {
     c.sampler_mean_shift_steps = bad;
     expect_named(c, "sampler_mean_shift_steps");
   }
+  // Sizes beyond ConfigLimits (a corrupt or crafted weights file) are named before anything
+  // is allocated from them; the bound itself is accepted.
+  struct Big {
+    const char* key;
+    void (*set)(ModelConfig&, long long);
+    long long bound;
+  };
+  const Big bigs[] = {
+      {"channels", [](ModelConfig& m, long long v) { m.channels = static_cast<int>(v); m.num_heads = 1; },
+       gohome::ConfigLimits::max_width},
+      {"future_steps", [](ModelConfig& m, long long v) { m.future_steps = static_cast<int>(v); },
+       gohome::ConfigLimits::max_steps},
+      {"max_lanes", [](ModelConfig& m, long long v) { m.max_lanes = static_cast<int>(v); }, gohome::ConfigLimits::max_lanes},
+      {"max_agents", [](ModelConfig& m, long long v) { m.max_agents = static_cast<int>(v); },
+       gohome::ConfigLimits::max_agents},
+      {"num_modes", [](ModelConfig& m, long long v) { m.num_modes = static_cast<int>(v); }, gohome::ConfigLimits::max_modes},
+      {"heatmap_rows", [](ModelConfig& m, long long v) { m.heatmap_rows = static_cast<int>(v); m.heatmap_cols = 2048; },
+       2048},
+      {"raster_length", [](ModelConfig& m, long long v) { m.raster_length = 0.5 * static_cast<double>(v); m.raster_width = 0.5 * 256; },
+       gohome::ConfigLimits::max_raster_cells / 256},
+  };
+  for (const Big& b : bigs) {
+    c = ModelConfig();
+    b.set(c, b.bound);
+    EXPECT_NO_THROW(c.validate()) << b.key << " at its bound";
+    c = ModelConfig();
+    b.set(c, b.bound + 1);
+    expect_named(c, b.key);
+  }
+  c = ModelConfig();
+  c.top_k = c.max_lanes + 1;
+  expect_named(c, "top_k");
+
   // from_json validates too: a well-typed but inconsistent value is rejected, named.
   json j = json::parse(ModelConfig().to_json());
   j["lane_points"] = 1;

@@ -300,6 +300,32 @@ TEST(Weights, WrongDtypeAndOffsets) {
   std::remove(path.c_str());
 }
 
+TEST(Weights, ShapesAreBoundedByTheFileBeforeAnythingIsAllocated) {
+  const ModelConfig cfg = small_config();
+  const std::string path = temp_path("huge_shape");
+  WeightsFile::save(path, cfg, filled_tensors(cfg));
+  const Parsed p = parse_file(read_all(path));
+  // 2^31 x 2^31 x 4 values: the product overflows int64, and would be 2^64 bytes if it did not.
+  for (json shape : {json::array({2147483648LL, 2147483648LL, 4}), json::array({1LL << 40}),
+                     json::array({4611686018427387904LL, 4})}) {
+    json h = p.header;
+    h["cell_out.weight"]["shape"] = shape;
+    h["cell_out.weight"]["data_offsets"] = json::array({0, 0});
+    write_all(path, assemble(h, p.data));
+    const std::string msg = load_error(path);
+    EXPECT_CONTAINS(msg, "cell_out.weight");
+    EXPECT_CONTAINS(msg, "holds more values than the");
+  }
+  // A config naming huge buffers is refused by name, before the model is built.
+  json h = p.header;
+  json c = json::parse(h["__metadata__"]["gohome_config"].get<std::string>());
+  c["max_lanes"] = 1000000000;
+  h["__metadata__"]["gohome_config"] = c.dump();
+  write_all(path, assemble(h, p.data));
+  EXPECT_CONTAINS(load_error(path), "'max_lanes' is 1000000000, above the bound");
+  std::remove(path.c_str());
+}
+
 TEST(Weights, WrongFormatVersionAndBadConfig) {
   const ModelConfig cfg = small_config();
   const std::string path = temp_path("version");

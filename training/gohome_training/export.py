@@ -90,7 +90,8 @@ _LATER_KEYS = {"sampler_mean_shift_steps": 0}
 
 
 def load_checkpoint(path: str) -> GOHOME:
-    ckpt = torch.load(path, map_location="cpu", weights_only=False)
+    from .train import read_checkpoint
+    ckpt = read_checkpoint(path)
     model = GOHOME({**_LATER_KEYS, **ckpt["model_config"]})
     model.load_state_dict(ckpt["model"])
     return model

@@ -340,6 +340,19 @@ def _flat(cfg: Mapping, prefix: str = "") -> Dict[str, object]:
     return out
 
 
+def read_checkpoint(path) -> dict:
+    """A training checkpoint, unpickled by torch's weights-only loader: tensors, containers and
+    numbers, plus the numpy types of the RNG state. Anything else in the file (a crafted pickle
+    that would run code) is refused."""
+    try:
+        from numpy._core.multiarray import _reconstruct
+    except ImportError:  # numpy < 2
+        from numpy.core.multiarray import _reconstruct
+    allowed = [np.ndarray, np.dtype, _reconstruct, type(np.dtype("uint32"))]
+    with torch.serialization.safe_globals(allowed):
+        return torch.load(path, map_location="cpu", weights_only=True)
+
+
 def _load_resume(cfg: Mapping, out_dir: Path) -> Optional[dict]:
     """The checkpoint to resume from (resume: a path, or "auto" for out_dir/checkpoint_last.pt
     when it exists), after checking that it belongs to this run's config."""
@@ -349,7 +362,7 @@ def _load_resume(cfg: Mapping, out_dir: Path) -> Optional[dict]:
     if not resume:
         return None
     try:
-        ckpt = torch.load(resume, map_location="cpu", weights_only=False)
+        ckpt = read_checkpoint(resume)
     except Exception as e:  # a truncated or foreign file
         raise RuntimeError(f"resume={resume}: cannot read the checkpoint ({e}); delete it or "
                            "choose another out_dir") from None

@@ -85,6 +85,62 @@ def test_refuses_anything_but_numpy(tmp_path):
         scenarionet.read_pickle(f)
 
 
+class EvalOnLoad:
+    def __reduce__(self):
+        return (eval, ("__import__('os').system('touch /tmp/gohome_pwned')",))
+
+
+class EvilArray(np.ndarray):
+    """A subclass of an allowed class: pickled as _reconstruct(EvilArray, ...), an allowed call
+    whose first argument names a class that is not allowed."""
+
+    def __reduce__(self):
+        return (os.system, ("touch /tmp/gohome_pwned",))
+
+
+def crafted(tmp_path, name, module, attr, arg="x"):
+    """A protocol-4 pickle that calls module.attr(arg) through STACK_GLOBAL and REDUCE."""
+    def short(s):
+        b = s.encode()
+        return b"\x8c" + bytes([len(b)]) + b
+    body = b"\x80\x04" + short(module) + short(attr) + b"\x93" + short(arg) + b"\x85R."
+    f = tmp_path / name
+    f.write_bytes(body)
+    return f
+
+
+def test_crafted_pickles_are_refused_before_anything_runs(tmp_path):
+    marker = Path("/tmp/gohome_pwned")
+    marker.unlink(missing_ok=True)
+    cases = [
+        (write(tmp_path, {"x": EvalOnLoad()}, "eval.pkl"), r"refused to load builtins\.eval"),
+        (write(tmp_path, {"x": np.zeros(3).view(EvilArray)}, "sub.pkl"), r"refused to load (posix|os|nt)\.system"),
+        (crafted(tmp_path, "getattr.pkl", "builtins", "getattr"), r"refused to load builtins\.getattr"),
+        # A dotted name reaches attributes of an allowed object (protocol 4): refused as well.
+        (crafted(tmp_path, "dotted.pkl", "builtins", "int.__subclasses__"),
+         r"refused to load builtins\.int\.__subclasses__"),
+        (crafted(tmp_path, "np_attr.pkl", "numpy", "ndarray.__reduce__"),
+         r"refused to load numpy\.ndarray\.__reduce__"),
+        (crafted(tmp_path, "loader.pkl", "numpy", "load"), r"refused to load numpy\.load"),
+    ]
+    for f, pattern in cases:
+        with pytest.raises(DatasetError, match=pattern):
+            scenarionet.read_pickle(f)
+    assert not marker.exists(), "a refused pickle still ran its payload"
+
+
+def test_ndarray_subclass_through_the_allowed_reconstruct_is_refused(tmp_path):
+    """The default ndarray pickle is _reconstruct(cls, ...): allowed, but cls is not."""
+    class Sub(np.ndarray):
+        pass
+
+    Sub.__module__, Sub.__qualname__ = "test_datasets_scenarionet", "Sub"
+    globals()["Sub"] = Sub
+    f = write(tmp_path, {"tracks": {}, "map_features": {}, "x": np.zeros(3).view(Sub)}, "sub2.pkl")
+    with pytest.raises(DatasetError, match=r"refused to load test_datasets_scenarionet\.Sub"):
+        scenarionet.read_pickle(f)
+
+
 def test_malformed_track(tmp_path):
     data = scenario()
     data["tracks"]["8"]["state"]["heading"] = np.zeros(3, np.float32)

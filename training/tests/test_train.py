@@ -170,3 +170,32 @@ def test_resume_refuses_another_config_and_skips_a_finished_run(tmp_path, small_
     (tmp_path / "checkpoint_last.pt").write_bytes(b"PK\x03\x04 truncated")
     with pytest.raises(RuntimeError, match="cannot read the checkpoint"):
         run(small_train_cfg(tmp_path, "train.epochs=2", "resume=auto"), datasets=(small_dataset, None))
+
+
+class _RunsOnLoad:
+    def __reduce__(self):
+        import os
+        return (os.system, ("touch /tmp/gohome_ckpt_pwned",))
+
+
+def test_a_crafted_checkpoint_is_refused_without_running_it(tmp_path):
+    import pickle
+    from pathlib import Path
+
+    import torch
+    from gohome_training.train import _load_resume, read_checkpoint
+
+    marker = Path("/tmp/gohome_ckpt_pwned")
+    marker.unlink(missing_ok=True)
+    bad = tmp_path / "checkpoint_last.pt"
+    torch.save({"model": {}, "x": _RunsOnLoad()}, bad)
+    with pytest.raises(pickle.UnpicklingError):
+        read_checkpoint(bad)
+    with pytest.raises(RuntimeError, match="cannot read the checkpoint"):
+        _load_resume({"resume": "auto"}, tmp_path)
+    assert not marker.exists(), "the refused checkpoint ran its payload"
+    # What a real checkpoint holds (tensors, numbers, the numpy RNG state) still loads.
+    import numpy as np
+    good = tmp_path / "good.pt"
+    torch.save({"model": {"w": torch.ones(2)}, "rng": {"numpy": np.random.get_state()}}, good)
+    assert read_checkpoint(good)["rng"]["numpy"][0] == "MT19937"
