@@ -4,13 +4,14 @@ SHELL := /bin/bash
 ROOT  := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
 ENV   := source $(ROOT)/scripts/env.sh
 
-.PHONY: setup build test sanitize demo bench train clean help
+.PHONY: setup build test sanitize fuzz demo bench train clean help
 
 help:
 	@echo "make setup  - install apt packages and .venv (idempotent)"
 	@echo "make build  - build the catkin workspace .ws/ and the Python bindings"
 	@echo "make test   - every test suite (gtest, rostest, pytest, sanitizers); fails if any fails or none ran"
 	@echo "make sanitize - the core gtests and a predictor run under ASan+UBSan (.build-sanitize/)"
+	@echo "make fuzz   - each libFuzzer harness for FUZZ_SECONDS (default 600; clang; .build-fuzz/)"
 	@echo "make demo   - run the demo on bundled defaults"
 	@echo "make bench  - run the benchmarks and print per-stage timings"
 	@echo "make train  - go on training the bundled model for BUDGET (default 150m; docs/training.md)"
@@ -27,6 +28,10 @@ test: build
 sanitize: setup
 	@$(ROOT)/scripts/sanitize.sh
 
+FUZZ_SECONDS ?= 600
+fuzz: setup
+	@$(ROOT)/scripts/fuzz.sh $(FUZZ_SECONDS)
+
 demo: build
 	@$(ENV) && $(ROOT)/scripts/demo.sh
 
@@ -38,4 +43,4 @@ train: build
 	@$(ROOT)/scripts/train_default_model.sh --budget $(BUDGET)
 
 clean:
-	rm -rf $(ROOT)/.ws $(ROOT)/.build-sanitize $(ROOT)/.build-sanitize.log
+	rm -rf $(ROOT)/.ws $(ROOT)/.build-sanitize $(ROOT)/.build-sanitize.log $(ROOT)/.build-fuzz $(ROOT)/.build-fuzz.log

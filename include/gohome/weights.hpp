@@ -33,6 +33,8 @@ class WeightsFile {
   // unknown config key, dtype other than F32, a tensor missing, unexpected, or misshaped
   // (the message names the tensor, the expected and the found shape).
   static WeightsFile load(const std::string& path);
+  // The same checks on a file's bytes already in memory; `name` goes into the messages.
+  static WeightsFile parse(const std::vector<char>& bytes, const std::string& name);
   // Writes any tensor set (no check against cfg, so tests can write bad files); data in name
   // order, contiguous, offsets ascending. WeightsError if a tensor's data and shape disagree.
   static void save(const std::string& path, const ModelConfig& cfg,

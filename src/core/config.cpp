@@ -158,7 +158,7 @@ ModelConfig ModelConfig::from_json(const std::string& text) {
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers like 1E6666
     throw ConfigError(std::string("model config: not valid JSON: ") + e.what());
   }
   if (!j.is_object()) throw ConfigError("model config: expected a JSON object");

@@ -22,6 +22,7 @@ constexpr double kBoundSpacing = 0.5;   // resampling step of bounds when averag
 constexpr double kCurvatureHalfWindow = 1.0;  // m
 constexpr double kMinGridCell = 10.0;         // m
 constexpr int kMaxChainLanelets = 10000;      // guards raster paths against degenerate cycles
+constexpr double kMaxLaneletLength = 20000.0;  // m; longer is a corrupt map, not a road
 
 // Empty when every point is finite and within InputLimits, else what is wrong with `name`.
 std::string coordinates_fault(const Polyline& line, const char* name) {
@@ -153,6 +154,11 @@ std::string prepare(const Lanelet& l, LaneletGeom& g) {
   g.left.assign(l.left_bound);
   g.right.assign(l.right_bound);
   g.has_bounds = g.left.size() >= 2 && g.right.size() >= 2;
+  // Resampling follows the length (points every kBoundSpacing, pieces every lane_split_length):
+  // a lanelet thousands of km long would take gigabytes. Real lanelets are metres to km.
+  for (auto [line, name] : {std::make_pair(&g.left, "left_bound"), std::make_pair(&g.right, "right_bound")})
+    if (line->size() >= 2 && line->length() > kMaxLaneletLength)
+      return std::string(name) + " longer than " + std::to_string(static_cast<int>(kMaxLaneletLength)) + " m";
 
   if (l.centerline.size() >= 2) {
     g.center.assign(l.centerline);
@@ -170,6 +176,8 @@ std::string prepare(const Lanelet& l, LaneletGeom& g) {
     return "fewer than 2 centerline points and no usable left/right bounds";
   }
   if (g.center.size() < 2 || g.center.length() < kMinLength) return "zero length";
+  if (g.center.length() > kMaxLaneletLength)
+    return "centerline longer than " + std::to_string(static_cast<int>(kMaxLaneletLength)) + " m";
   if (!g.has_bounds && !(std::isfinite(l.width) && l.width >= kMinLength))
     return "no width (no left/right bounds and no positive width attribute)";
   return {};

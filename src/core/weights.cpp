@@ -146,7 +146,12 @@ WeightsFile WeightsFile::load(const std::string& path) {
   std::vector<char> bytes(static_cast<size_t>(size));
   in.seekg(0);
   if (size > 0 && !in.read(bytes.data(), size)) fail(path, "read error");
-  const uint64_t file_size = static_cast<uint64_t>(size);
+  return parse(bytes, path);
+}
+
+WeightsFile WeightsFile::parse(const std::vector<char>& bytes, const std::string& path) {
+  if (!host_is_little_endian()) fail(path, "this reader needs a little-endian host");
+  const uint64_t file_size = bytes.size();
 
   if (file_size < 8) fail(path, "truncated: " + std::to_string(file_size) + " bytes, no header length");
   uint64_t header_len = 0;

@@ -143,6 +143,11 @@ TEST(Config, NotJsonOrNotObject) {
   EXPECT_THROW(ModelConfig::from_json("[1, 2]"), ConfigError);
 }
 
+TEST(Config, NumberOverflowInTheJsonIsAConfigError) {
+  // Found by fuzz_config: the JSON parser reports it as out_of_range, not as a parse error.
+  EXPECT_THROW(ModelConfig::from_json("{\"channels\": 6466666666666666666E6666}"), ConfigError);
+}
+
 TEST(Config, ValidateNamesTheInconsistentField) {
   auto expect_named = [](const ModelConfig& c, const std::string& key) {
     try {

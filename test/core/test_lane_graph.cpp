@@ -48,6 +48,13 @@ TEST(LaneGraph, BadLaneletsAreSkippedWithOneWarningEach) {
   ls.push_back(straight(7, {5, 5}, {5, 5}, 3.5));  // zero length
   ls.push_back(straight(3, {100, 0}, {140, 0}, 3.5));  // duplicate id
   ls.push_back(straight(8, {0, 20}, {2e7, 20}, 3.5));  // finite, but no map spans 20 000 km
+  // Within the coordinate bound, but 30 km long: resampled every 0.5 m it would be 60 000 points
+  // per bound (found by fuzz_lane_graph as gigabytes from a few such lanelets).
+  Lanelet long_bounds;
+  long_bounds.id = 9;
+  long_bounds.left_bound = {{0, 30}, {3e4, 30}};
+  long_bounds.right_bound = {{0, 27}, {3e4, 27}};
+  ls.push_back(long_bounds);
 
   const LaneGraph g = LaneGraph::build(ls, ModelConfig());
   const auto& w = g.warnings();
@@ -58,11 +65,12 @@ TEST(LaneGraph, BadLaneletsAreSkippedWithOneWarningEach) {
   EXPECT_EQ(count_containing(w, "lanelet 6 skipped", "left_bound"), 1u);
   EXPECT_EQ(count_containing(w, "lanelet 7 skipped", "zero length"), 1u);
   EXPECT_EQ(count_containing(w, "lanelet 8 skipped", "coordinate beyond 1e+07 m in centerline"), 1u);
+  EXPECT_EQ(count_containing(w, "lanelet 9 skipped", "left_bound longer than 20000 m"), 1u);
   EXPECT_EQ(count_containing(w, "lanelet 3", "duplicate"), 1u);
   EXPECT_EQ(count_containing(w, "lanelet 1: successor 99", "unknown"), 1u);
   EXPECT_EQ(count_containing(w, "lanelet 1: successor 2", "skipped"), 1u);
   EXPECT_EQ(count_containing(w, "lanelet 1: left neighbour 4", "skipped"), 1u);
-  EXPECT_EQ(w.size(), 10u);
+  EXPECT_EQ(w.size(), 11u);
 
   // Lanelets 1 and 3 (first occurrence, at x 20..40) remain: 2 pieces each.
   ASSERT_EQ(g.pieces().size(), 4u);
