@@ -13,6 +13,12 @@
 
 namespace gohome {
 
+// A lanelet longer than this (m) is skipped by LaneGraph::build: resampling follows the length,
+// and real lanelets are metres to kilometres long; this is a corrupt map, not a road.
+inline constexpr double kMaxLaneletLength = 20000.0;
+// A width attribute above this (m) is not a lane either (roads are a few lanes of 3-4 m).
+inline constexpr double kMaxLaneWidth = 100.0;
+
 enum Relation : int { kPred = 0, kSucc = 1, kLeft = 2, kRight = 3 };
 
 struct LanePiece {

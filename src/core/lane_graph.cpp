@@ -22,7 +22,6 @@ constexpr double kBoundSpacing = 0.5;   // resampling step of bounds when averag
 constexpr double kCurvatureHalfWindow = 1.0;  // m
 constexpr double kMinGridCell = 10.0;         // m
 constexpr int kMaxChainLanelets = 10000;      // guards raster paths against degenerate cycles
-constexpr double kMaxLaneletLength = 20000.0;  // m; longer is a corrupt map, not a road
 
 // Empty when every point is finite and within InputLimits, else what is wrong with `name`.
 std::string coordinates_fault(const Polyline& line, const char* name) {
@@ -180,6 +179,8 @@ std::string prepare(const Lanelet& l, LaneletGeom& g) {
     return "centerline longer than " + std::to_string(static_cast<int>(kMaxLaneletLength)) + " m";
   if (!g.has_bounds && !(std::isfinite(l.width) && l.width >= kMinLength))
     return "no width (no left/right bounds and no positive width attribute)";
+  if (!g.has_bounds && l.width > kMaxLaneWidth)  // 4e217 m (fuzz_lane_graph) became inf in the features
+    return "width attribute " + std::to_string(l.width) + " m above " + std::to_string(static_cast<int>(kMaxLaneWidth)) + " m";
   return {};
 }
 

@@ -13,6 +13,7 @@ namespace gohome::python {
 using namespace gohome;
 
 void bind_map(py::module_& m) {
+  m.attr("MAX_LANELET_LENGTH") = kMaxLaneletLength;
   // ---- lane graph ------------------------------------------------------------------------
   py::class_<LanePiece>(m, "LanePiece")
       .def_readonly("lanelet_id", &LanePiece::lanelet_id)

@@ -55,6 +55,7 @@ TEST(LaneGraph, BadLaneletsAreSkippedWithOneWarningEach) {
   long_bounds.left_bound = {{0, 30}, {3e4, 30}};
   long_bounds.right_bound = {{0, 27}, {3e4, 27}};
   ls.push_back(long_bounds);
+  ls.push_back(straight(10, {0, 40}, {20, 40}, 4e217));  // no bounds, an absurd width attribute
 
   const LaneGraph g = LaneGraph::build(ls, ModelConfig());
   const auto& w = g.warnings();
@@ -66,11 +67,12 @@ TEST(LaneGraph, BadLaneletsAreSkippedWithOneWarningEach) {
   EXPECT_EQ(count_containing(w, "lanelet 7 skipped", "zero length"), 1u);
   EXPECT_EQ(count_containing(w, "lanelet 8 skipped", "coordinate beyond 1e+07 m in centerline"), 1u);
   EXPECT_EQ(count_containing(w, "lanelet 9 skipped", "left_bound longer than 20000 m"), 1u);
+  EXPECT_EQ(count_containing(w, "lanelet 10 skipped", "above 100 m"), 1u);
   EXPECT_EQ(count_containing(w, "lanelet 3", "duplicate"), 1u);
   EXPECT_EQ(count_containing(w, "lanelet 1: successor 99", "unknown"), 1u);
   EXPECT_EQ(count_containing(w, "lanelet 1: successor 2", "skipped"), 1u);
   EXPECT_EQ(count_containing(w, "lanelet 1: left neighbour 4", "skipped"), 1u);
-  EXPECT_EQ(w.size(), 11u);
+  EXPECT_EQ(w.size(), 12u);
 
   // Lanelets 1 and 3 (first occurrence, at x 20..40) remain: 2 pieces each.
   ASSERT_EQ(g.pieces().size(), 4u);

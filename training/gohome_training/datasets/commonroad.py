@@ -124,7 +124,7 @@ def _state(st, ctx: _Ctx, where: str) -> Tuple[int, float, float, float, float]:
     except (TypeError, ValueError):
         raise ctx.err(where, "position x/y missing or not a number") from None
     step = _value(st.find("time"), ctx, where + " time")
-    if abs(step - round(step)) > 1e-6:
+    if not math.isfinite(step) or abs(step) > 2 ** 31 or abs(step - round(step)) > 1e-6:
         raise ctx.err(where, f"time step {step} is not an integer")
     yaw = _value(st.find("orientation"), ctx, where + " orientation")
     vel = st.find("velocity")

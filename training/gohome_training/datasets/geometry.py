@@ -1,4 +1,4 @@
-"""Polyline helpers shared by the readers (numpy only)."""
+"""Polyline helpers shared by the readers (numpy, and the core's bounds)."""
 from __future__ import annotations
 
 import math
@@ -31,9 +31,14 @@ def centerline_from_bounds(left: np.ndarray, right: np.ndarray,
                            spacing: float = 1.0) -> Tuple[np.ndarray, float]:
     """Centerline as the mean of both bounds resampled to matching arc length, and the mean width.
 
-    The number of points is the larger of the bounds' point counts and length/spacing + 1."""
+    The number of points is the larger of the bounds' point counts and length/spacing + 1. Bounds
+    longer than the core accepts (or not finite) are not resampled by their length: the core
+    skips such a lanelet, with a warning that says why (LaneGraph::build)."""
+    from .. import _core
     length = 0.5 * (arc_length(left)[-1] + arc_length(right)[-1])
-    n = max(2, len(left), len(right), int(math.ceil(length / spacing)) + 1)
+    n = max(2, len(left), len(right))
+    if math.isfinite(length) and length <= _core.MAX_LANELET_LENGTH:
+        n = max(n, int(math.ceil(length / spacing)) + 1)
     l, r = resample(left, n), resample(right, n)
     width = float(np.mean(np.linalg.norm(l - r, axis=1)))
     return 0.5 * (l + r), width

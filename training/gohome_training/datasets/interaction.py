@@ -29,6 +29,7 @@ from .scene import Lanelet, Scenario, Track
 TRACK_COLUMNS = ["track_id", "frame_id", "timestamp_ms", "agent_type", "x", "y", "vx", "vy",
                  "psi_rad", "length", "width"]
 REQUIRED_NUMERIC = ["track_id", "frame_id", "timestamp_ms", "x", "y", "vx", "vy"]
+INTEGER_COLUMNS = ["case_id", "track_id", "frame_id", "timestamp_ms"]   # ids and times: whole, finite
 OPTIONAL_NUMERIC = ["psi_rad", "length", "width"]
 CLASSES = {"car": "vehicle", "truck": "truck", "bus": "bus", "motorcycle": "motorcycle",
            "pedestrian/bicycle": "pedestrian", "pedestrian": "pedestrian", "bicycle": "cyclist"}
@@ -88,6 +89,12 @@ def _load(path: Path, extra: Sequence[str]) -> pd.DataFrame:
         if bad.any():
             i = int(np.argmax(bad.to_numpy()))
             raise DatasetError(path, f"row {i + 2}", f"column {col}: {df[col].iloc[i]!r} is not a number")
+        if col in INTEGER_COLUMNS:
+            v = val.to_numpy(dtype=float)
+            not_int = ~np.isfinite(v) | (np.abs(v) > 2 ** 53) | (v != np.round(v))
+            if not_int.any():
+                i = int(np.argmax(not_int))
+                raise DatasetError(path, f"row {i + 2}", f"column {col}: {df[col].iloc[i]!r} is not a whole number")
         out[col] = val
     return out
 
