@@ -14,6 +14,10 @@ endif()
 # Eigen's alignment and so the ABI of every type that holds an Eigen matrix.
 option(GOHOME_NATIVE "Build for this machine's CPU only (-march=native, not portable)" OFF)
 option(GOHOME_BUILD_TESTS "Build the gtest suites" ON)
+# catkin's switch for tests wins when it is given (catkin_make -DCATKIN_ENABLE_TESTING=OFF).
+if(DEFINED CATKIN_ENABLE_TESTING AND NOT CATKIN_ENABLE_TESTING)
+  set(GOHOME_BUILD_TESTS OFF)
+endif()
 option(GOHOME_BUILD_PYTHON "Build the Python bindings (pybind11)" ON)
 
 # -DGOHOME_WITH_ROS=OFF skips even the catkin lookup (which needs Debian's python, see scripts/env.sh).

@@ -442,209 +442,253 @@ class _Clock:
         return bool(flags[0]), bool(flags[1])
 
 
-def run(cfg: Mapping, datasets=None) -> dict:
-    """Trains per cfg. datasets: optional (train, val) datasets (tests). Returns a summary."""
-    rank, world = _dist_info()
-    tcfg, lcfg = cfg["train"], cfg["loss"]
-    if tcfg.get("threads"):
-        torch.set_num_threads(int(tcfg["threads"]))
-    device = resolve_device(tcfg.get("device", "cpu"), world)
-    seed_everything(int(cfg["seed"]) + rank)
-    mcfg = model_config(cfg.get("model"))
-    out_dir = Path(cfg["out_dir"])
-    if rank == 0:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    progress = bool(tcfg.get("progress", True)) and rank == 0
-    clock = _Clock(tcfg, world)
+class _Trainer:
+    """One training run, in the steps run() takes: set up, restore, train epoch by epoch, sum up.
+    Its fields are the run's state, which a checkpoint saves and restores."""
 
-    resume_ckpt = _load_resume(cfg, out_dir)
-    if resume_ckpt is not None and int(resume_ckpt.get("world", world)) != world:
-        raise ValueError(f"resume: {out_dir} was trained by {resume_ckpt['world']} process(es), this run has "
-                         f"{world}; the window order and the batch per step depend on it, so resume it "
-                         "with as many (torchrun --nproc_per_node), or use another out_dir")
-    if resume_ckpt is not None and _run_complete(resume_ckpt, tcfg):
+    def __init__(self, cfg: Mapping):
+        self.cfg = cfg
+        self.rank, self.world = _dist_info()
+        self.tcfg, self.lcfg = cfg["train"], cfg["loss"]
+        if self.tcfg.get("threads"):
+            torch.set_num_threads(int(self.tcfg["threads"]))
+        self.device = resolve_device(self.tcfg.get("device", "cpu"), self.world)
+        seed_everything(int(cfg["seed"]) + self.rank)
+        self.mcfg = model_config(cfg.get("model"))
+        self.out_dir = Path(cfg["out_dir"])
+        if self.rank == 0:
+            self.out_dir.mkdir(parents=True, exist_ok=True)
+        self.progress = bool(self.tcfg.get("progress", True)) and self.rank == 0
+        self.clock = _Clock(self.tcfg, self.world)
+        self.resume_ckpt = _load_resume(cfg, self.out_dir)
+        if self.resume_ckpt is not None and int(self.resume_ckpt.get("world", self.world)) != self.world:
+            raise ValueError(f"resume: {self.out_dir} was trained by {self.resume_ckpt['world']} process(es), "
+                             f"this run has {self.world}; the window order and the batch per step depend on "
+                             "it, so resume it with as many (torchrun --nproc_per_node), or use another out_dir")
+        # Run state (saved in checkpoints).
+        self.start_epoch, self.skip, self.global_step, self.samples_seen = 0, 0, 0, 0
+        self.sums: Dict[str, float] = {}
+        self.n_steps, self.epoch_seconds = 0, 0.0
+        self.history: List[dict] = []
+        self.step_losses: List[float] = []
+        self.step_components: List[Dict[str, float]] = []
+        self.writer = None
+
+    def finished_summary(self) -> Optional[dict]:
+        """The summary of a run the checkpoint already completed, else None."""
+        ckpt = self.resume_ckpt
+        if ckpt is None or not _run_complete(ckpt, self.tcfg):
+            return None
         # Nothing left to train: a resumable recipe re-enters finished stages at no cost.
-        print(f"gohome-train: {out_dir} already holds the whole run (epoch {_resume_point(resume_ckpt)[0]}, "
-              f"step {int(resume_ckpt['global_step'])}); nothing to do", file=sys.stderr)
-        summary = dict(rank=rank, world=world, device=str(device), global_step=int(resume_ckpt["global_step"]),
-                       step_losses=[], step_components=[],
-                       history=_read_history(out_dir, _resume_point(resume_ckpt)[0]),
-                       checkpoint=str(out_dir / "checkpoint_last.pt"), train_samples=None,
-                       samples_seen=int(resume_ckpt.get("samples_seen", 0)), complete=True)
-        _write_summary(out_dir, summary, rank)
-        if world > 1:
+        print(f"gohome-train: {self.out_dir} already holds the whole run (epoch {_resume_point(ckpt)[0]}, "
+              f"step {int(ckpt['global_step'])}); nothing to do", file=sys.stderr)
+        summary = dict(rank=self.rank, world=self.world, device=str(self.device),
+                       global_step=int(ckpt["global_step"]), step_losses=[], step_components=[],
+                       history=_read_history(self.out_dir, _resume_point(ckpt)[0]),
+                       checkpoint=str(self.out_dir / "checkpoint_last.pt"), train_samples=None,
+                       samples_seen=int(ckpt.get("samples_seen", 0)), complete=True)
+        _write_summary(self.out_dir, summary, self.rank)
+        if self.world > 1:
             dist.destroy_process_group()
         return summary
-    train_ds, val_ds = datasets if datasets is not None else build_datasets(cfg, mcfg, progress)
-    if len(train_ds) == 0:
-        raise RuntimeError(f"no training samples (dropped: {getattr(train_ds, 'dropped', {})})")
-    batch_size = int(tcfg["batch_size"])
-    order = WindowOrder(len(train_ds), int(cfg["seed"]), tcfg.get("samples_per_epoch"), rank, world)
-    workers = int(tcfg["num_workers"])
-    loader = torch.utils.data.DataLoader(
-        train_ds, batch_size=batch_size, shuffle=False, sampler=order, num_workers=workers,
-        collate_fn=collate, worker_init_fn=_worker_init, persistent_workers=False,
-        drop_last=False, pin_memory=device.type == "cuda")
-    val_loader = None
-    if val_ds is not None and len(val_ds) and rank == 0:
-        val_loader = torch.utils.data.DataLoader(val_ds, batch_size=batch_size,
-                                                 shuffle=False, num_workers=0, collate_fn=collate)
-    train_cells = TopLaneCells(_base_dataset(train_ds), mcfg)
-    val_cells = TopLaneCells(_base_dataset(val_ds), mcfg) if val_loader is not None else None
 
-    torch.manual_seed(int(cfg["seed"]))  # same initial weights on every rank
-    model = GOHOME(mcfg)
-    loss_fn = GohomeLoss(model.grid, sigma=float(lcfg["heatmap_sigma"]),
-                         lane_weight=float(lcfg["lane_weight"]), traj_weight=float(lcfg["traj_weight"]))
-    step_module: nn.Module = TrainStep(model, loss_fn, bool(lcfg["force_positive_lanes"])).to(device)
-    if world > 1:
-        step_module = nn.parallel.DistributedDataParallel(step_module)  # every parameter takes part in every step
-    optimizer = torch.optim.Adam(model.parameters(), lr=float(tcfg["lr"]))
-    scheduler = torch.optim.lr_scheduler.MultiStepLR(
-        optimizer, milestones=[int(m) for m in tcfg["lr_milestones"]], gamma=float(tcfg["lr_gamma"]))
+    def build(self, datasets=None) -> None:
+        """Datasets and loaders, the model, its loss, optimizer and schedule."""
+        cfg, tcfg, lcfg, mcfg = self.cfg, self.tcfg, self.lcfg, self.mcfg
+        self.train_ds, val_ds = datasets if datasets is not None else build_datasets(cfg, mcfg, self.progress)
+        if len(self.train_ds) == 0:
+            raise RuntimeError(f"no training samples (dropped: {getattr(self.train_ds, 'dropped', {})})")
+        batch_size = int(tcfg["batch_size"])
+        self.order = WindowOrder(len(self.train_ds), int(cfg["seed"]), tcfg.get("samples_per_epoch"),
+                                 self.rank, self.world)
+        self.loader = torch.utils.data.DataLoader(
+            self.train_ds, batch_size=batch_size, shuffle=False, sampler=self.order,
+            num_workers=int(tcfg["num_workers"]), collate_fn=collate, worker_init_fn=_worker_init,
+            persistent_workers=False, drop_last=False, pin_memory=self.device.type == "cuda")
+        self.val_loader = None
+        if val_ds is not None and len(val_ds) and self.rank == 0:
+            self.val_loader = torch.utils.data.DataLoader(val_ds, batch_size=batch_size,
+                                                          shuffle=False, num_workers=0, collate_fn=collate)
+        self.train_cells = TopLaneCells(_base_dataset(self.train_ds), mcfg)
+        self.val_cells = TopLaneCells(_base_dataset(val_ds), mcfg) if self.val_loader is not None else None
 
-    start_epoch, skip, global_step, samples_seen = 0, 0, 0, 0
-    sums: Dict[str, float] = {}
-    n_steps, epoch_seconds = 0, 0.0
-    if cfg.get("init_from"):
-        _init_weights(model, str(cfg["init_from"]), mcfg)
-    history = []
-    if resume_ckpt is not None:
-        ckpt = resume_ckpt
-        model.load_state_dict(ckpt["model"])
-        optimizer.load_state_dict(ckpt["optimizer"])
-        scheduler.load_state_dict(ckpt["scheduler"])
-        start_epoch, skip = _resume_point(ckpt)
-        global_step = int(ckpt["global_step"])
-        samples_seen = int(ckpt.get("samples_seen", 0))
-        partial = ckpt.get("partial_epoch") or {}
-        if skip and partial:
-            sums, n_steps = dict(partial["sums"]), int(partial["steps"])
-            epoch_seconds = float(partial["seconds"])
-        if "rng" in ckpt:
-            torch.set_rng_state(ckpt["rng"]["torch"])
-            np.random.set_state(ckpt["rng"]["numpy"])
-            random.setstate(ckpt["rng"]["python"])
-        if rank == 0:
-            history = _read_history(out_dir, start_epoch)
-    if rank == 0:
-        # A fresh run starts metrics.jsonl anew; a resumed one drops the records of an epoch
-        # whose checkpoint was never written.
-        _write_history(out_dir, history)
+        torch.manual_seed(int(cfg["seed"]))  # same initial weights on every rank
+        self.model = GOHOME(mcfg)
+        self.loss_fn = GohomeLoss(self.model.grid, sigma=float(lcfg["heatmap_sigma"]),
+                                  lane_weight=float(lcfg["lane_weight"]), traj_weight=float(lcfg["traj_weight"]))
+        self.step_module: nn.Module = TrainStep(self.model, self.loss_fn,
+                                                bool(lcfg["force_positive_lanes"])).to(self.device)
+        if self.world > 1:  # every parameter takes part in every step
+            self.step_module = nn.parallel.DistributedDataParallel(self.step_module)
+        self.optimizer = torch.optim.Adam(self.model.parameters(), lr=float(tcfg["lr"]))
+        self.scheduler = torch.optim.lr_scheduler.MultiStepLR(
+            self.optimizer, milestones=[int(m) for m in tcfg["lr_milestones"]], gamma=float(tcfg["lr_gamma"]))
+        if cfg.get("init_from"):
+            _init_weights(self.model, str(cfg["init_from"]), mcfg)
 
-    writer = None
-    if rank == 0:
-        from torch.utils.tensorboard import SummaryWriter
-        writer = SummaryWriter(str(out_dir / "tb"))
-    from tqdm import tqdm
+    def restore(self) -> None:
+        """The resume checkpoint's state (weights, optimizer, schedule, position, RNGs), if any."""
+        ckpt = self.resume_ckpt
+        if ckpt is not None:
+            self.model.load_state_dict(ckpt["model"])
+            self.optimizer.load_state_dict(ckpt["optimizer"])
+            self.scheduler.load_state_dict(ckpt["scheduler"])
+            self.start_epoch, self.skip = _resume_point(ckpt)
+            self.global_step = int(ckpt["global_step"])
+            self.samples_seen = int(ckpt.get("samples_seen", 0))
+            partial = ckpt.get("partial_epoch") or {}
+            if self.skip and partial:
+                self.sums, self.n_steps = dict(partial["sums"]), int(partial["steps"])
+                self.epoch_seconds = float(partial["seconds"])
+            if "rng" in ckpt:
+                torch.set_rng_state(ckpt["rng"]["torch"])
+                np.random.set_state(ckpt["rng"]["numpy"])
+                random.setstate(ckpt["rng"]["python"])
+            if self.rank == 0:
+                self.history = _read_history(self.out_dir, self.start_epoch)
+        if self.rank == 0:
+            # A fresh run starts metrics.jsonl anew; a resumed one drops the records of an epoch
+            # whose checkpoint was never written.
+            _write_history(self.out_dir, self.history)
+            from torch.utils.tensorboard import SummaryWriter
+            self.writer = SummaryWriter(str(self.out_dir / "tb"))
 
-    def save(epoch: int, next_epoch: int, next_skip: int, tag: Optional[str]) -> None:
-        if rank != 0:
+    def save(self, epoch: int, next_epoch: int, next_skip: int, tag: Optional[str]) -> None:
+        if self.rank != 0:
             return
         rng = dict(torch=torch.get_rng_state(), numpy=np.random.get_state(), python=random.getstate())
-        ckpt = dict(model=model.state_dict(), optimizer=optimizer.state_dict(),
-                    scheduler=scheduler.state_dict(), epoch=epoch, next_epoch=next_epoch,
-                    next_skip=next_skip, global_step=global_step, samples_seen=samples_seen, world=world,
-                    partial_epoch=dict(sums=sums, steps=n_steps, seconds=epoch_seconds) if next_skip else None,
-                    model_config=mcfg, config=dict(cfg), rng=rng)
+        partial = dict(sums=self.sums, steps=self.n_steps, seconds=self.epoch_seconds) if next_skip else None
+        ckpt = dict(model=self.model.state_dict(), optimizer=self.optimizer.state_dict(),
+                    scheduler=self.scheduler.state_dict(), epoch=epoch, next_epoch=next_epoch,
+                    next_skip=next_skip, global_step=self.global_step, samples_seen=self.samples_seen,
+                    world=self.world, partial_epoch=partial, model_config=self.mcfg, config=dict(self.cfg),
+                    rng=rng)
         if tag:
-            _save_atomic(ckpt, out_dir / tag)
-        _save_atomic(ckpt, out_dir / "checkpoint_last.pt")
+            _save_atomic(ckpt, self.out_dir / tag)
+        _save_atomic(ckpt, self.out_dir / "checkpoint_last.pt")
 
-    max_steps = tcfg.get("max_steps")
-    step_times = os.environ.get("GOHOME_STEP_TIMES") == "1" and rank == 0
-    release_every = 50  # steps between dropping the feature cache's mapped pages (RSS)
-    step_losses: List[float] = []
-    step_components: List[Dict[str, float]] = []
-    epochs = int(tcfg["epochs"])
-    stopped = False
-    for epoch in range(start_epoch, epochs):
-        order.set_epoch(epoch, skip)
-        done_in_epoch = skip  # windows of this rank
-        skip = 0
+    def step(self, batch) -> Dict[str, float]:
+        """One optimizer step on a batch; the losses as floats."""
+        losses, _ = self.step_module(to_device(batch, self.device), self.train_cells(batch, self.device))
+        self.optimizer.zero_grad(set_to_none=True)
+        losses["loss"].backward()
+        if self.tcfg.get("grad_clip"):
+            nn.utils.clip_grad_norm_(self.model.parameters(), float(self.tcfg["grad_clip"]))
+        self.optimizer.step()
+        return {k: float(v.detach()) for k, v in losses.items()}
+
+    def train_epoch(self, epoch: int) -> bool:
+        """The rest of one epoch (after a resume: from its skip). True when the budget stopped it."""
+        from tqdm import tqdm
+
+        tcfg, max_steps = self.tcfg, self.tcfg.get("max_steps")
+        step_times = os.environ.get("GOHOME_STEP_TIMES") == "1" and self.rank == 0
+        release_every = 50  # steps between dropping the feature cache's mapped pages (RSS)
+        self.order.set_epoch(epoch, self.skip)
+        done_in_epoch = self.skip  # windows of this rank
+        self.skip = 0
         if done_in_epoch == 0:
-            sums, n_steps, epoch_seconds = {}, 0, 0.0
+            self.sums, self.n_steps, self.epoch_seconds = {}, 0, 0.0
         t0 = time.time()
-        bar = tqdm(loader, desc=f"epoch {epoch + 1}/{epochs}", disable=not progress, leave=False)
+        bar = tqdm(self.loader, desc=f"epoch {epoch + 1}/{int(tcfg['epochs'])}", disable=not self.progress,
+                   leave=False)
         t_step = time.time()
         for batch in bar:
-            losses, _ = step_module(to_device(batch, device), train_cells(batch, device))
-            optimizer.zero_grad(set_to_none=True)
-            losses["loss"].backward()
-            if tcfg.get("grad_clip"):
-                nn.utils.clip_grad_norm_(model.parameters(), float(tcfg["grad_clip"]))
-            optimizer.step()
+            values = self.step(batch)
             if step_times:  # bench/train_throughput.py reads these
                 print(f"step_time {time.time() - t_step:.6f}", file=sys.stderr, flush=True)
                 t_step = time.time()
-            global_step += 1
-            n_steps += 1
+            self.global_step += 1
+            self.n_steps += 1
             done_in_epoch += len(batch["index"])
-            samples_seen += len(batch["index"]) * world
-            values = {k: float(v.detach()) for k, v in losses.items()}
+            self.samples_seen += len(batch["index"]) * self.world
             for k, v in values.items():
-                sums[k] = sums.get(k, 0.0) + v
-            step_losses.append(values["loss"])
-            step_components.append(values)
+                self.sums[k] = self.sums.get(k, 0.0) + v
+            self.step_losses.append(values["loss"])
+            self.step_components.append(values)
             bar.set_postfix(loss=f"{values['loss']:.4f}")
-            if writer is not None and global_step % int(tcfg.get("log_every", 20)) == 0:
-                writer.add_scalar("step/loss", values["loss"], global_step)
-                writer.add_scalar("step/samples_seen", samples_seen, global_step)
-            if global_step % release_every == 0 and hasattr(_base_dataset(train_ds), "release"):
-                _base_dataset(train_ds).release()
-            if max_steps is not None and global_step >= int(max_steps):
+            if self.writer is not None and self.global_step % int(tcfg.get("log_every", 20)) == 0:
+                self.writer.add_scalar("step/loss", values["loss"], self.global_step)
+                self.writer.add_scalar("step/samples_seen", self.samples_seen, self.global_step)
+            if self.global_step % release_every == 0 and hasattr(_base_dataset(self.train_ds), "release"):
+                _base_dataset(self.train_ds).release()
+            if max_steps is not None and self.global_step >= int(max_steps):
                 break
-            if done_in_epoch >= order.per_epoch // world:
+            if done_in_epoch >= self.order.per_epoch // self.world:
                 continue  # the epoch's end writes the checkpoint
-            save_now, out_of_time = clock.poll()
+            save_now, out_of_time = self.clock.poll()
             if out_of_time or save_now:
-                epoch_seconds += time.time() - t0
+                self.epoch_seconds += time.time() - t0
                 t0 = time.time()
-                save(epoch, epoch, done_in_epoch, None)
-                clock.last_save = time.time()
+                self.save(epoch, epoch, done_in_epoch, None)
+                self.clock.last_save = time.time()
                 if out_of_time:
-                    stopped = True
-                    break
-        if stopped:
-            if rank == 0:
-                print(f"gohome-train: budget of {tcfg.get('budget_minutes')} min spent at epoch {epoch + 1}, "
-                      f"step {global_step}; checkpoint written, the same command goes on", file=sys.stderr)
-            break
-        epoch_seconds += time.time() - t0
-        metrics = {f"train/{k}": v / max(1, n_steps) for k, v in sums.items()}
-        metrics["train/lr"] = optimizer.param_groups[0]["lr"]
-        metrics["train/seconds"] = epoch_seconds
-        metrics["train/samples_seen"] = samples_seen
-        scheduler.step()
-        if rank == 0:
-            if val_loader is not None:
-                ecfg = cfg.get("eval", {})
-                val = evaluate(model, val_loader, loss_fn, int(ecfg.get("max_samples", 200)),
-                               float(ecfg.get("miss_threshold", 2.0)), device, val_cells)
+                    return True
+        self.epoch_seconds += time.time() - t0
+        return False
+
+    def end_epoch(self, epoch: int) -> None:
+        """Epoch metrics (training means, validation), the schedule's step, the epoch checkpoint."""
+        metrics = {f"train/{k}": v / max(1, self.n_steps) for k, v in self.sums.items()}
+        metrics["train/lr"] = self.optimizer.param_groups[0]["lr"]
+        metrics["train/seconds"] = self.epoch_seconds
+        metrics["train/samples_seen"] = self.samples_seen
+        self.scheduler.step()
+        if self.rank == 0:
+            if self.val_loader is not None:
+                ecfg = self.cfg.get("eval", {})
+                val = evaluate(self.model, self.val_loader, self.loss_fn, int(ecfg.get("max_samples", 200)),
+                               float(ecfg.get("miss_threshold", 2.0)), self.device, self.val_cells)
                 metrics.update({f"val/{k}": v for k, v in val.items()})
             for k, v in metrics.items():
-                writer.add_scalar(k, v, epoch + 1)
-            writer.flush()
-            record = dict(epoch=epoch + 1, global_step=global_step, **metrics)
-            history.append(record)
-            with open(out_dir / "metrics.jsonl", "a") as f:
+                self.writer.add_scalar(k, v, epoch + 1)
+            self.writer.flush()
+            record = dict(epoch=epoch + 1, global_step=self.global_step, **metrics)
+            self.history.append(record)
+            with open(self.out_dir / "metrics.jsonl", "a") as f:
                 f.write(json.dumps(record) + "\n")
-        save(epoch, epoch + 1, 0, f"checkpoint_epoch{epoch + 1:03d}.pt")
-        clock.last_save = time.time()
-        if world > 1:
+        self.save(epoch, epoch + 1, 0, f"checkpoint_epoch{epoch + 1:03d}.pt")
+        self.clock.last_save = time.time()
+        if self.world > 1:
             dist.barrier()
-        if max_steps is not None and global_step >= int(max_steps):
-            break
-    if writer is not None:
-        writer.close()
-    complete = not stopped and (global_step >= int(max_steps) if max_steps is not None else True)
-    summary = dict(rank=rank, world=world, device=str(device), global_step=global_step, step_losses=step_losses,
-                   step_components=step_components, history=history, checkpoint=str(out_dir / "checkpoint_last.pt"),
-                   train_samples=len(train_ds), samples_seen=samples_seen, complete=complete)
-    _write_summary(out_dir, summary, rank)
-    if world > 1:
-        dist.destroy_process_group()
-    return summary
+
+    def train(self) -> dict:
+        """Epochs from the resume point to the end, the budget or max_steps; the run's summary."""
+        max_steps = self.tcfg.get("max_steps")
+        stopped = False
+        for epoch in range(self.start_epoch, int(self.tcfg["epochs"])):
+            stopped = self.train_epoch(epoch)
+            if stopped:
+                if self.rank == 0:
+                    print(f"gohome-train: budget of {self.tcfg.get('budget_minutes')} min spent at epoch "
+                          f"{epoch + 1}, step {self.global_step}; checkpoint written, the same command goes on",
+                          file=sys.stderr)
+                break
+            self.end_epoch(epoch)
+            if max_steps is not None and self.global_step >= int(max_steps):
+                break
+        if self.writer is not None:
+            self.writer.close()
+        complete = not stopped and (self.global_step >= int(max_steps) if max_steps is not None else True)
+        summary = dict(rank=self.rank, world=self.world, device=str(self.device), global_step=self.global_step,
+                       step_losses=self.step_losses, step_components=self.step_components, history=self.history,
+                       checkpoint=str(self.out_dir / "checkpoint_last.pt"), train_samples=len(self.train_ds),
+                       samples_seen=self.samples_seen, complete=complete)
+        _write_summary(self.out_dir, summary, self.rank)
+        if self.world > 1:
+            dist.destroy_process_group()
+        return summary
+
+
+def run(cfg: Mapping, datasets=None) -> dict:
+    """Trains per cfg. datasets: optional (train, val) datasets (tests). Returns a summary."""
+    trainer = _Trainer(cfg)
+    finished = trainer.finished_summary()
+    if finished is not None:
+        return finished
+    trainer.build(datasets)
+    trainer.restore()
+    return trainer.train()
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
