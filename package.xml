@@ -32,6 +32,8 @@
   <exec_depend>rospy</exec_depend>
   <exec_depend>rosbash</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <!-- only for demo.launch rviz:=true -->
+  <exec_depend>rviz</exec_depend>
   <test_depend>rostest</test_depend>
   <test_depend>gtest</test_depend>
 

@@ -8,6 +8,16 @@ target_link_libraries(test_ros_conversions gohome_ros GTest::gtest GTest::gtest_
 add_test(NAME test_ros_conversions COMMAND test_ros_conversions
   --gtest_output=xml:${CMAKE_BINARY_DIR}/test_results/gohome/gtest-test_ros_conversions.xml)
 
+# The nodelet's message path under the fuzz harness's checks, over its seed corpus and kept
+# crash inputs (scripts/fuzz.sh runs the same harness under libFuzzer).
+add_executable(replay_ros_conversions fuzz/ros/fuzz_ros_conversions.cpp fuzz/replay_main.cpp)
+target_link_libraries(replay_ros_conversions gohome_ros gohome_sim)
+set(GOHOME_ROS_FUZZ_INPUTS ${PROJECT_SOURCE_DIR}/fuzz/corpus/fuzz_ros_conversions)
+if(EXISTS ${PROJECT_SOURCE_DIR}/fuzz/regressions/fuzz_ros_conversions)
+  list(APPEND GOHOME_ROS_FUZZ_INPUTS ${PROJECT_SOURCE_DIR}/fuzz/regressions/fuzz_ros_conversions)
+endif()
+add_test(NAME replay_ros_conversions COMMAND replay_ros_conversions ${GOHOME_ROS_FUZZ_INPUTS})
+
 # Test inputs made at build time (the project ships no data): random weights (ModelConfig
 # defaults, K=6, dt=0.1) and, for the regression test, a synthetic scenario.
 set(GOHOME_TEST_DATA ${CATKIN_DEVEL_PREFIX}/share/gohome/test_data)

@@ -53,8 +53,12 @@ markers_topic: predictions/markers              # visualization_msgs/MarkerArray
 heatmap_topic: predictions/heatmap              # nav_msgs/OccupancyGrid, when publish_heatmap
 processing_time_topic: predictions/processing_time  # std_msgs/Float64, ms per prediction cycle
 
-# RViz markers: one line strip per trajectory, coloured by probability.
+# RViz markers: one line strip per trajectory, coloured by probability (ns "gohome/<object id>",
+# id = mode rank: stable per object and mode).
 publish_markers: true
+# Seconds a marker stays without being renewed (0 = until deleted): predictions vanish from RViz
+# when the predictor stops.
+marker_lifetime: 1.0
 # Heatmap of one target as an occupancy grid in the map frame (costs a dense heatmap per target).
 publish_heatmap: false
 # Which object's heatmap to publish; -1 = the first predicted object.

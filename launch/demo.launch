@@ -10,6 +10,7 @@
   <arg name="eval_time" default="3.0" doc="sim time of the evaluated predictions (s)"/>
   <arg name="rate" default="2.0" doc="playback speed"/>
   <arg name="time_offset" default="1.0"/>
+  <arg name="rviz" default="false" doc="true: also start RViz with rviz/gohome.rviz (needs the rviz package)"/>
   <param name="/use_sim_time" value="true"/>
 
   <node pkg="gohome" type="map_loader" name="map_loader" output="screen">
@@ -33,4 +34,5 @@
     <param name="weights_note" value="$(arg weights_note)"/>
     <remap from="heatmap" to="predictions/heatmap"/>
   </node>
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find gohome)/rviz/gohome.rviz"/>
 </launch>

@@ -22,9 +22,25 @@ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_COMPI
 names=("$@")
 if [ ${#names[@]} -eq 0 ]; then
   for f in "$root"/fuzz/fuzz_*.cpp; do names+=("$(basename "$f" .cpp)"); done
+  names+=(fuzz_ros_conversions)
 fi
-ninja -C "$build" -j"${GOHOME_JOBS:-$(nproc)}" "${names[@]}" >> "$build.log" 2>&1 \
+core_names=()
+for n in "${names[@]}"; do [ "$n" = fuzz_ros_conversions ] || core_names+=("$n"); done
+ninja -C "$build" -j"${GOHOME_JOBS:-$(nproc)}" gohome_sim "${core_names[@]}" >> "$build.log" 2>&1 \
   || { tail -40 "$build.log"; echo "[fuzz] build failed (log: $build.log)"; exit 1; }
+if [[ " ${names[*]} " == *" fuzz_ros_conversions "* ]]; then
+  # The nodelet's message path: the ROS helpers and the generated message headers of the catkin
+  # workspace (make build), compiled here with clang and the sanitizers, on the fuzz build's core.
+  ws="$root/.ws"
+  [ -f "$ws/devel/include/gohome/TrackedObjectArray.h" ] \
+    || { echo "[fuzz] fuzz_ros_conversions needs the catkin workspace: run make build first"; exit 1; }
+  clang++ -std=c++17 $flags -fsanitize=fuzzer -I"$root/include" -I"$ws/devel/include" \
+    -I"$ws/build/gohome/lcm_gen" -isystem /usr/include/eigen3 \
+    "$root/fuzz/ros/fuzz_ros_conversions.cpp" "$root/src/ros/conversions.cpp" "$root/src/ros/track_history.cpp" \
+    "$build/libgohome_sim.a" "$build/libgohome_core.a" -ltf2 -lrostime -lcpp_common -lconsole_bridge \
+    -fsanitize=address,undefined -o "$build/fuzz_ros_conversions" >> "$build.log" 2>&1 \
+    || { tail -40 "$build.log"; echo "[fuzz] fuzz_ros_conversions build failed (log: $build.log)"; exit 1; }
+fi
 export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:allocator_may_return_null=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 status=0

@@ -44,9 +44,12 @@ template <class ClassOf>
 void to_msg(const std::vector<gohome::Prediction>& preds, double dt, const ros::Time& t_now,
             const std::string& frame_id, ClassOf classification, gohome::PredictionArray& out);
 
-// RViz: one line strip per trajectory, coloured by probability (red = likely, blue = unlikely),
-// with a DELETEALL first so that objects no longer predicted disappear.
-visualization_msgs::MarkerArray to_markers(const gohome::PredictionArray& preds);
+// RViz: one line strip per trajectory, coloured by probability (red = likely, blue = unlikely;
+// grey for the physics fallback), with a DELETEALL first so that objects no longer predicted
+// disappear. Each strip's (ns, id) is stable per object and mode: ns "gohome/<object id>", id =
+// the mode's rank. Markers expire after `lifetime` s (0 = never), so that they go when the
+// predictor stops.
+visualization_msgs::MarkerArray to_markers(const gohome::PredictionArray& preds, double lifetime);
 
 // The heatmap of one target as an occupancy grid in the map frame (0..100, scaled to its max).
 nav_msgs::OccupancyGrid to_occupancy_grid(const gohome::Heatmap& heatmap, const gohome::Pose2& frame,

@@ -55,7 +55,7 @@ class PredictorNodelet : public nodelet::Nodelet {
   std::unordered_set<std::string> predict_classes_;
   double predict_rate_ = 0, warn_throttle_ = 0, track_timeout_ = 0, tf_timeout_ = 0;
   size_t tf_queue_size_ = 1;
-  double diagnostic_period_ = 1, fallback_warn_share_ = 0.5, latency_warn_ms_ = 100;
+  double diagnostic_period_ = 1, fallback_warn_share_ = 0.5, latency_warn_ms_ = 100, marker_lifetime_ = 1;
   bool publish_markers_ = true, publish_heatmap_ = false;
   int64_t heatmap_object_id_ = -1;
   gohome::PredictOptions options_;

@@ -117,29 +117,30 @@ void append_prediction(const gohome::Prediction& p, double dt, const ros::Time& 
   out.objects.push_back(std::move(o));
 }
 
-visualization_msgs::MarkerArray to_markers(const gohome::PredictionArray& preds) {
+visualization_msgs::MarkerArray to_markers(const gohome::PredictionArray& preds, double lifetime) {
   visualization_msgs::MarkerArray arr;
   visualization_msgs::Marker clear;
   clear.header = preds.header;
   clear.action = visualization_msgs::Marker::DELETEALL;
   arr.markers.push_back(clear);
-  int id = 0;
   for (const auto& o : preds.objects) {
     double pmax = 0;
     for (const auto& t : o.trajectories) pmax = std::max(pmax, t.probability);
+    int mode = 0;
     for (const auto& t : o.trajectories) {
       visualization_msgs::Marker m;
       m.header = preds.header;
-      m.ns = o.fallback ? "gohome/fallback" : "gohome/network";
-      m.id = id++;
+      m.ns = "gohome/" + std::to_string(o.id);
+      m.id = mode++;  // trajectories come most probable first
       m.type = visualization_msgs::Marker::LINE_STRIP;
       m.action = visualization_msgs::Marker::ADD;
+      m.lifetime = ros::Duration(lifetime);
       m.pose.orientation.w = 1;
       m.scale.x = 0.3;
       const double rel = pmax > 0 ? t.probability / pmax : 0;  // 1 for the most likely mode
-      m.color.r = static_cast<float>(rel);
-      m.color.g = 0.2f;
-      m.color.b = static_cast<float>(1 - rel);
+      m.color.r = static_cast<float>(o.fallback ? 0.6 : rel);
+      m.color.g = static_cast<float>(o.fallback ? 0.6 : 0.2);
+      m.color.b = static_cast<float>(o.fallback ? 0.6 : 1 - rel);
       m.color.a = static_cast<float>(0.35 + 0.65 * rel);
       m.points.reserve(t.poses.size());
       for (const auto& ps : t.poses) m.points.push_back(ps.pose.position);

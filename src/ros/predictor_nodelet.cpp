@@ -86,6 +86,8 @@ void PredictorNodelet::onInit() {
     options_.parked_speed = require<double>(pnh, "parked_speed");
     options_.validate();  // once here, rather than rejecting every prediction later
     publish_markers_ = require<bool>(pnh, "publish_markers");
+    marker_lifetime_ = require<double>(pnh, "marker_lifetime");
+    if (!(marker_lifetime_ >= 0)) throw std::runtime_error("parameter ~marker_lifetime must be >= 0");
     publish_heatmap_ = require<bool>(pnh, "publish_heatmap");
     heatmap_object_id_ = require<int>(pnh, "heatmap_object_id");
     const bool lcm_enabled = require<bool>(pnh, "lcm_enabled");
@@ -348,7 +350,7 @@ void PredictorNodelet::predict_and_publish() {
   predictions_pub_.publish(out);
   if (lcm_ && !lcm_->publish(out))
     warn_once("lcm:publish", "LCM publish on channel " + lcm_->channel() + " failed");
-  if (publish_markers_) markers_pub_.publish(to_markers(out));
+  if (publish_markers_) markers_pub_.publish(to_markers(out, marker_lifetime_));
   if (publish_heatmap_) {
     for (const auto& p : preds) {
       if (!p.heatmap || (heatmap_object_id_ >= 0 && p.agent_id != heatmap_object_id_)) continue;

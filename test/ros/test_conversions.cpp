@@ -152,6 +152,44 @@ TEST(Conversions, ObjectsFailTheCoresInputBounds) {
   EXPECT_FALSE(gohome_ros::to_core_state(ok, 1.0, s).has_value());
 }
 
+TEST(Conversions, MarkersAreStablePerObjectAndModeAndExpire) {
+  auto message = [](std::vector<int64_t> ids) {
+    gohome::PredictionArray a;
+    a.header.frame_id = "map";
+    for (int64_t id : ids) {
+      gohome::ObjectPrediction o;
+      o.id = id;
+      o.fallback = id == 9000000000LL;
+      for (double p : {0.6, 0.3, 0.1}) {
+        gohome::PredictedTrajectory t;
+        t.probability = p;
+        t.poses.resize(2);
+        o.trajectories.push_back(t);
+      }
+      a.objects.push_back(o);
+    }
+    return a;
+  };
+  const auto first = gohome_ros::to_markers(message({4, 9000000000LL}), 0.5);
+  const auto later = gohome_ros::to_markers(message({9000000000LL, 17, 4}), 0.5);
+  ASSERT_EQ(first.markers.front().action, visualization_msgs::Marker::DELETEALL);
+  auto key = [](const visualization_msgs::MarkerArray& a, int64_t id, int mode) {
+    for (const auto& m : a.markers)
+      if (m.ns == "gohome/" + std::to_string(id) && m.id == mode) return &m;
+    return static_cast<const visualization_msgs::Marker*>(nullptr);
+  };
+  for (int64_t id : {4LL, 9000000000LL})
+    for (int mode = 0; mode < 3; ++mode) {
+      const auto* a = key(first, id, mode);
+      const auto* b = key(later, id, mode);
+      ASSERT_TRUE(a && b) << id << " " << mode;  // the same (ns, id) whatever the order and company
+      EXPECT_EQ(a->color.r, b->color.r);
+      EXPECT_DOUBLE_EQ(a->lifetime.toSec(), 0.5);
+    }
+  EXPECT_EQ(key(first, 4, 0)->color.r, 1.0f);                 // most likely mode: red
+  EXPECT_FLOAT_EQ(key(first, 9000000000LL, 0)->color.g, 0.6f);  // fallback: grey
+}
+
 TEST(Conversions, PredictionStampsYawAndLcmMirror) {
   gohome::Prediction p;
   p.agent_id = 11;
