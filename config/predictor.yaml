@@ -21,6 +21,10 @@ tf_queue_size: 5
 # Object classes to predict (TrackedObject.classification, lower case). Others are kept as
 # context agents. Classes the model does not cover get the physics fallback, flagged.
 predict_classes: ["vehicle", "car", "truck", "bus", "motorcycle"]
+# Threads that predict the targets of one message in parallel (>= 1). Each holds its own
+# Predictor (weights and map: memory grows with it); the targets are split in order, so the output
+# is the same for any value.
+threads: 1
 # Predictions per second on a timer (sim time aware); 0 = predict on every tracks message.
 predict_rate: 0.0
 # Seconds after which a track not seen again is forgotten.

@@ -44,6 +44,8 @@ class PredictorNodelet : public nodelet::Nodelet {
   void on_tracks(const gohome::TrackedObjectArray::ConstPtr& msg);  // holds mutex_
   void on_timer(const ros::TimerEvent&);
   void predict_and_publish();  // at history_.last_time(), for current_targets_; holds mutex_
+  // current_targets_ split over predictor_ and helpers_ (~threads), in their order.
+  std::vector<gohome::Prediction> predict_targets(double t_now);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
   // Logs once per cause and then at most every warn_throttle_ seconds (per cause, not per site).
   void warn_once(const std::string& cause, const std::string& text);
@@ -63,6 +65,8 @@ class PredictorNodelet : public nodelet::Nodelet {
 
   std::mutex mutex_;
   std::unique_ptr<gohome::Predictor> predictor_;
+  std::vector<std::unique_ptr<gohome::Predictor>> helpers_;  // ~threads - 1 more, same weights and map
+  std::vector<std::vector<gohome::Rejection>> helper_rejected_;
   std::unique_ptr<TrackHistory> history_;
   std::unique_ptr<LcmMirror> lcm_;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;

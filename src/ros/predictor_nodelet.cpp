@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cinttypes>
 #include <cstdio>
+#include <future>
 #include <sstream>
 
 #include <nav_msgs/OccupancyGrid.h>
@@ -103,7 +104,12 @@ void PredictorNodelet::onInit() {
     if (model_paths.empty()) throw std::runtime_error("parameter ~model_paths is empty");
     options_.return_heatmap = publish_heatmap_;
 
+    const int threads = require<int>(pnh, "threads");
+    if (threads < 1) throw std::runtime_error("parameter ~threads must be >= 1");
     predictor_ = std::make_unique<gohome::Predictor>(model_paths, ensemble_weights);
+    for (int i = 1; i < threads; ++i)  // one Predictor per thread: each keeps its own buffers
+      helpers_.push_back(std::make_unique<gohome::Predictor>(model_paths, ensemble_weights));
+    helper_rejected_.resize(helpers_.size());
     const gohome::ModelConfig& cfg = predictor_->config();
     history_ = std::make_unique<TrackHistory>(gohome::Featurizer::history_needed(cfg), track_timeout_);
     model_file_ = model_paths.front();
@@ -176,7 +182,9 @@ void PredictorNodelet::on_map(const gohome::LaneletMap::ConstPtr& msg) {
   have_map_ = false;  // until set_map succeeds: never predict on a half-set map
   std::vector<std::string> warnings;
   try {
-    warnings = predictor_->set_map(to_core(*msg));
+    const std::vector<gohome::Lanelet> lanelets = to_core(*msg);
+    warnings = predictor_->set_map(lanelets);
+    for (auto& helper : helpers_) helper->set_map(lanelets);
   } catch (const std::exception& e) {
     NODELET_ERROR("map '%s' rejected: %s; no predictions until a valid map arrives",
                   msg->source.c_str(), e.what());
@@ -324,6 +332,30 @@ void PredictorNodelet::on_timer(const ros::TimerEvent&) {
   if (have_map_ && pending_) predict_and_publish();
 }
 
+std::vector<gohome::Prediction> PredictorNodelet::predict_targets(double t_now) {
+  const std::vector<gohome::Agent>& agents = history_->agents();
+  const size_t parts = std::min(helpers_.size() + 1, std::max<size_t>(1, current_targets_.size()));
+  if (parts == 1) return predictor_->predict(agents, t_now, current_targets_, options_, rejected_);
+  // Contiguous slices of the targets, one per Predictor; the calling thread takes the first.
+  std::vector<std::vector<int64_t>> slices(parts);
+  for (size_t i = 0; i < current_targets_.size(); ++i)
+    slices[i * parts / current_targets_.size()].push_back(current_targets_[i]);
+  std::vector<std::future<std::vector<gohome::Prediction>>> others;
+  for (size_t k = 1; k < parts; ++k)
+    others.push_back(std::async(std::launch::async, [this, &agents, &slices, t_now, k] {
+      return helpers_[k - 1]->predict(agents, t_now, slices[k], options_, helper_rejected_[k - 1]);
+    }));
+  std::vector<gohome::Prediction> preds = predictor_->predict(agents, t_now, slices[0], options_, rejected_);
+  for (size_t k = 1; k < parts; ++k) {
+    std::vector<gohome::Prediction> more = others[k - 1].get();
+    for (auto& p : more) preds.push_back(std::move(p));
+    // Every Predictor checks every agent; only a target without a state now is its own.
+    for (const auto& r : helper_rejected_[k - 1])
+      if (r.cause == gohome::InputFault::NoStateNow) rejected_.push_back(r);
+  }
+  return preds;
+}
+
 void PredictorNodelet::predict_and_publish() {
   pending_ = false;
   const ros::WallTime start = ros::WallTime::now();
@@ -331,7 +363,7 @@ void PredictorNodelet::predict_and_publish() {
   std::vector<gohome::Prediction> preds;
   try {
     // Agents the core refuses are left out of the scene and named; the rest are served.
-    preds = predictor_->predict(history_->agents(), t_now, current_targets_, options_, rejected_);
+    preds = predict_targets(t_now);
     for (const gohome::Rejection& r : rejected_)
       reject(gohome::to_string(r.cause), "object " + gohome::to_string(r) + ": not used in this prediction");
   } catch (const gohome::InputError& e) {
