@@ -10,31 +10,21 @@
 #include <memory>
 #include <set>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 #include "byte_reader.hpp"
+#include "random_predictor.hpp"
 #include "gohome/errors.hpp"
 #include "gohome/input_check.hpp"
-#include "gohome/model.hpp"
 #include "gohome/predictor.hpp"
 #include "gohome/sim/synthetic.hpp"
-#include "gohome/weights.hpp"
 
 namespace {
 
 struct Fixture {
-  std::unique_ptr<gohome::Predictor> predictor;
+  std::unique_ptr<gohome::Predictor> predictor = gohome::fuzz::random_predictor(3);
   gohome::Scene scene;
   Fixture() {
-    gohome::ModelConfig cfg;
-    cfg.channels = 16;
-    cfg.mlp_hidden = 16;
-    cfg.num_heads = 2;
-    const std::string path = "/tmp/gohome_fuzz_predictor_" + std::to_string(::getpid()) + ".safetensors";
-    gohome::WeightsFile::save(path, cfg, gohome::Model::random_tensors(cfg, 3));
-    predictor = std::make_unique<gohome::Predictor>(std::vector<std::string>{path});
-    ::unlink(path.c_str());
     gohome::synthetic::Options opt;
     opt.seed = 5;
     opt.num_agents = 4;

@@ -10,15 +10,13 @@
 #include <cstdlib>
 #include <memory>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 #include "../byte_reader.hpp"
+#include "../random_predictor.hpp"
 #include "gohome/errors.hpp"
 #include "gohome/featurizer.hpp"
-#include "gohome/model.hpp"
 #include "gohome/predictor.hpp"
-#include "gohome/weights.hpp"
 #include "gohome_ros/conversions.hpp"
 #include "gohome_ros/track_history.hpp"
 
@@ -87,17 +85,7 @@ gohome::TrackedObject object(ByteReader& in, double t) {
 }
 
 struct Fixture {
-  std::unique_ptr<gohome::Predictor> predictor;
-  Fixture() {
-    gohome::ModelConfig cfg;
-    cfg.channels = 16;
-    cfg.mlp_hidden = 16;
-    cfg.num_heads = 2;
-    const std::string path = "/tmp/gohome_fuzz_ros_" + std::to_string(::getpid()) + ".safetensors";
-    gohome::WeightsFile::save(path, cfg, gohome::Model::random_tensors(cfg, 5));
-    predictor = std::make_unique<gohome::Predictor>(std::vector<std::string>{path});
-    ::unlink(path.c_str());
-  }
+  std::unique_ptr<gohome::Predictor> predictor = gohome::fuzz::random_predictor(5);
 };
 
 bool finite(const geometry_msgs::Pose& p) {
