@@ -18,6 +18,12 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/fuzz/regressions/fuzz_ros_conversions)
 endif()
 add_test(NAME replay_ros_conversions COMMAND replay_ros_conversions ${GOHOME_ROS_FUZZ_INPUTS})
 
+# --help answers without a ROS master (a node that called ros::init first would wait for one).
+foreach(node predictor_node demo_evaluator)
+  add_test(NAME ${node}_help COMMAND ${node} --help)
+  set_tests_properties(${node}_help PROPERTIES TIMEOUT 20 PASS_REGULAR_EXPRESSION "^${node}: ")
+endforeach()
+
 # Test inputs made at build time (the project ships no data): random weights (ModelConfig
 # defaults, K=6, dt=0.1) and, for the regression test, a synthetic scenario.
 set(GOHOME_TEST_DATA ${CATKIN_DEVEL_PREFIX}/share/gohome/test_data)

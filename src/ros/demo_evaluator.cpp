@@ -265,6 +265,15 @@ class DemoEvaluator {
 }  // namespace
 
 int main(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i)
+    if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
+      std::printf(
+          "demo_evaluator: scores the first predictions at or after ~eval_time against the tracks\n"
+          "that follow, prints ADE/FDE per object, writes ~output_png, then shuts the launch down.\n"
+          "Started by launch/demo.launch (make demo); parameters ~eval_time, ~output_png,\n"
+          "~weights_note; topics predictions, tracks, map, heatmap (docs/ros.md).\n");
+      return 0;
+    }
   ros::init(argc, argv, "demo_evaluator");
   DemoEvaluator evaluator;
   ros::spin();

@@ -1,4 +1,7 @@
 // The standalone predictor: the same nodelet class, loaded in this process (no pluginlib lookup).
+#include <cstdio>
+#include <cstring>
+
 #include <boost/function.hpp>
 #include <boost/make_shared.hpp>
 #include <nodelet/loader.h>
@@ -7,6 +10,16 @@
 #include "gohome_ros/predictor_nodelet.hpp"
 
 int main(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i)
+    if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
+      std::printf(
+          "predictor_node: the gohome predictor (nodelet gohome/PredictorNodelet) in its own process.\n"
+          "Every ~parameter is required and declared, with its default and meaning, in\n"
+          "config/predictor.yaml (load it with rosparam); topics and messages: docs/ros.md.\n"
+          "  rosrun gohome predictor_node __name:=predictor  (after loading the parameters)\n"
+          "  roslaunch gohome predictor.launch               (the nodelet, parameters loaded)\n");
+      return 0;
+    }
   ros::init(argc, argv, "predictor_node");
   const boost::function<boost::shared_ptr<nodelet::Nodelet>(const std::string&)> create =
       [](const std::string&) { return boost::make_shared<gohome_ros::PredictorNodelet>(); };
