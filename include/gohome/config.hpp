@@ -15,7 +15,7 @@ constexpr int kMaxMeanShiftSteps = 50;  // ModelConfig::sampler_mean_shift_steps
 struct ConfigLimits {
   static constexpr int max_width = 4096;         // channels, cell_hidden, mlp_hidden
   static constexpr int max_steps = 1000;         // hist_steps, future_steps
-  static constexpr int max_lanes = 4096;         // max_lanes (and top_k <= max_lanes)
+  static constexpr int max_lanes = 4096;         // max_lanes and top_k
   static constexpr int max_agents = 1024;
   static constexpr int max_lane_points = 256;
   static constexpr int max_raster_cells = 65536;  // raster rows x cols

@@ -132,7 +132,7 @@ void ModelConfig::validate() const {
   require_at_most("hist_steps", hist_steps, L::max_steps);
   require_at_most("future_steps", future_steps, L::max_steps);
   require_at_most("max_lanes", max_lanes, L::max_lanes);
-  require_at_most("top_k", top_k, max_lanes);
+  require_at_most("top_k", top_k, L::max_lanes);  // above max_lanes it ranks every lane: fine
   require_at_most("max_agents", max_agents, L::max_agents);
   require_at_most("lane_points", lane_points, L::max_lane_points);
   require_at_most("raster_channels", raster_channels, L::max_raster_channels);

@@ -207,8 +207,11 @@ TEST(Config, ValidateNamesTheInconsistentField) {
     expect_named(c, b.key);
   }
   c = ModelConfig();
-  c.top_k = c.max_lanes + 1;
+  c.top_k = gohome::ConfigLimits::max_lanes + 1;
   expect_named(c, "top_k");
+  c = ModelConfig();
+  c.max_lanes = 3;  // top_k 20 above max_lanes ranks every lane: allowed
+  EXPECT_NO_THROW(c.validate());
 
   // from_json validates too: a well-typed but inconsistent value is rejected, named.
   json j = json::parse(ModelConfig().to_json());
