@@ -112,7 +112,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::vector<gohome::Rejection> rejected;
   for (int msg = in.small(14) + 1; msg > 0 && !in.empty(); --msg) {
     t += in.small(6) == 0 ? in.number(1) : 0.1;
-    if (!std::isfinite(t) || std::abs(t) > 1e9) t = 100.0;
+    if (!(t >= 0 && t <= 1e9)) t = 100.0;  // a header stamp: ros::Time cannot hold other values
     history.begin(t);
     std::vector<int64_t> targets;
     for (int n = in.small(6); n > 0; --n) {
