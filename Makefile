@@ -13,7 +13,7 @@ help:
 	@echo "make sanitize - the core gtests and a predictor run under ASan+UBSan (.build-sanitize/)"
 	@echo "make fuzz   - each libFuzzer harness for FUZZ_SECONDS (default 600; clang; .build-fuzz/)"
 	@echo "make demo   - run the demo on bundled defaults"
-	@echo "make bench  - run the benchmarks and print per-stage timings"
+	@echo "make bench  - per-stage timings (bench_pipeline), then C++ vs torch, TorchScript, ONNX Runtime"
 	@echo "make train  - go on training the bundled model for BUDGET (default 150m; docs/training.md)"
 
 setup:
@@ -36,7 +36,7 @@ demo: build
 	@$(ENV) && $(ROOT)/scripts/demo.sh
 
 bench: build
-	@$(ENV) && $(ROOT)/scripts/bench.sh
+	@$(ENV) && $(ROOT)/scripts/bench.sh && cd $(ROOT)/training && python $(ROOT)/bench/compare_backends.py
 
 BUDGET ?= 150m
 train: build

@@ -1,19 +1,23 @@
 // Per-stage timings of the prediction pipeline on synthetic grid scenes, one thread.
 //
-//   bench_pipeline [--weights FILE] [--reps N] [--seed S] [--sizes LIST]
+//   bench_pipeline [--weights FILE] [--reps N] [--seed S] [--sizes LIST] [--scene-threads LIST]
 //
 // Without --weights the model has random weights (timings do not depend on the values).
 // Stages per target, in the Predictor's order: featurize, Model::rank (encoders, graph, lane
 // ranking), the raster cell geometry of the top-k lanes (Featurizer::raster_cells),
 // Model::heatmap (rasters, image connection, cell head), sampler, completion, and the whole
 // Predictor::predict call for one target. Map pre-processing (LaneGraph::build) is timed per scene.
+// Then the whole scene: every vehicle target predicted, split over 1, 2, ... Predictors running
+// in parallel threads as the nodelet's ~threads pool does (one Predictor per thread).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -65,6 +69,7 @@ void usage() {
       "  --seed S         scene and weight seed (default 1)\n"
       "  --sizes LIST     comma-separated BXxBY:AGENTS grids (default 2x1:10,3x3:40,6x6:64;\n"
       "                   2x1 gives ~170 lanelet pieces, near the paper's ~140)\n"
+      "  --scene-threads LIST  comma-separated thread counts for the whole-scene rows (default 1,2)\n"
       "  --help\n");
 }
 
@@ -78,6 +83,22 @@ std::vector<SceneSize> parse_sizes(const std::string& s) {
     if (std::sscanf(item.c_str(), "%dx%d:%d", &bx, &by, &n) != 3 || bx < 1 || by < 1 || n < 1)
       throw InputError("--sizes: bad item '" + item + "' (expected BXxBY:AGENTS, e.g. 2x2:10)");
     out.push_back({item, bx, by, n});
+    start = end + 1;
+  }
+  return out;
+}
+
+std::vector<int> parse_threads(const std::string& s) {
+  std::vector<int> out;
+  size_t start = 0;
+  while (start < s.size()) {
+    const size_t end = std::min(s.find(',', start), s.size());
+    const std::string item = s.substr(start, end - start);
+    int n = 0;
+    char extra = 0;
+    if (std::sscanf(item.c_str(), "%d%c", &n, &extra) != 1 || n < 1 || n > 256)
+      throw InputError("--scene-threads: bad item '" + item + "' (expected thread counts 1..256, e.g. 1,2)");
+    out.push_back(n);
     start = end + 1;
   }
   return out;
@@ -108,6 +129,7 @@ int main(int argc, char** argv) {
   int reps = 20;
   unsigned seed = 1;
   std::string sizes_arg = "2x1:10,3x3:40,6x6:64";
+  std::string threads_arg = "1,2";
   cli::Args args("bench_pipeline", argc, argv);
   while (args.next()) {
     if (args.help()) {
@@ -121,6 +143,8 @@ int main(int argc, char** argv) {
       seed = static_cast<unsigned>(args.integer(0, 4294967295LL));
     } else if (args.flag() == "--sizes") {
       sizes_arg = args.value();
+    } else if (args.flag() == "--scene-threads") {
+      threads_arg = args.value();
     } else {
       args.unknown();
     }
@@ -128,6 +152,7 @@ int main(int argc, char** argv) {
   try {
     Eigen::setNbThreads(1);
     const auto sizes = parse_sizes(sizes_arg);
+    const auto scene_threads = parse_threads(threads_arg);
     std::string temp_file;
     if (weights_path.empty()) {
       weights_path = temp_file = cli::write_random_weights("gohome_bench", seed);
@@ -139,6 +164,9 @@ int main(int argc, char** argv) {
     const Model model(file);
     const ModelConfig& cfg = model.config();
     Predictor predictor({weights_path});
+    std::vector<std::unique_ptr<Predictor>> pool;  // the whole-scene rows' threads
+    for (int i = 0; i < *std::max_element(scene_threads.begin(), scene_threads.end()); ++i)
+      pool.push_back(std::make_unique<Predictor>(std::vector<std::string>{weights_path}));
     if (!temp_file.empty()) std::filesystem::remove(temp_file);
     const Featurizer featurizer(cfg);
     GreedySampler sampler(cfg.sampler_radius, cfg.sampler_mean_shift_steps);
@@ -231,7 +259,37 @@ int main(int argc, char** argv) {
       row("sampler", samp);
       row("completion (traj MLP)", comp);
       row("Predictor::predict (1 target)", pred);
+
+      // The whole scene, every vehicle target, split in contiguous slices over the threads.
+      std::vector<int64_t> ids;
+      for (size_t j : targets) ids.push_back(scene.agents[j].id);
+      for (auto& p : pool) p->set_map(scene.lanelets);
+      for (int threads : scene_threads) {
+        std::vector<std::vector<int64_t>> slices(threads);
+        for (size_t i = 0; i < ids.size(); ++i) slices[i * threads / ids.size()].push_back(ids[i]);
+        Samples whole;
+        for (int r = -1; r < reps; ++r) {
+          const auto t0 = Clock::now();
+          std::vector<std::future<size_t>> others;
+          for (int k = 1; k < threads; ++k)
+            others.push_back(std::async(std::launch::async, [&, k] {
+              return pool[k]->predict(scene.agents, t_now, slices[k]).size();
+            }));
+          size_t n = pool[0]->predict(scene.agents, t_now, slices[0]).size();
+          for (auto& f : others) n += f.get();
+          const auto t1 = Clock::now();
+          if (n != ids.size()) throw Error("whole scene: " + std::to_string(n) + " predictions for " +
+                                           std::to_string(ids.size()) + " targets");
+          if (r >= 0) whole.us.push_back(micros(t0, t1));
+        }
+        char name[64];
+        std::snprintf(name, sizeof name, "whole scene, %zu targets, %d thr", ids.size(), threads);
+        row(name, whole);
+      }
     }
+  } catch (const InputError& e) {  // a bad option value: the usage error status, as cli.hpp's
+    std::fprintf(stderr, "bench_pipeline: %s\n", e.what());
+    return 2;
   } catch (const Error& e) {
     std::fprintf(stderr, "bench_pipeline: %s\n", e.what());
     return 1;

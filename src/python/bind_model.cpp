@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "convert.hpp"
+#include "gohome/kernels/gemm.hpp"
 
 namespace gohome::python {
 
@@ -61,6 +62,8 @@ void bind_model(py::module_& m) {
       .def(py::init<>())
       .def_static("from_dense", &heatmap_from_dense, py::arg("geometry"), py::arg("values"),
                   "Support = the non-zero pixels.")
+      .def_static("from_support", &heatmap_from_support, py::arg("geometry"), py::arg("index"),
+                  py::arg("values"), "Support = the given ascending pixel indices, with their values.")
       .def_readonly("geometry", &Heatmap::geometry)
       .def_property_readonly("values", [](const Heatmap& h) { return vec_to_np(h.values); })
       .def_property_readonly("support", [](const Heatmap& h) {
@@ -92,6 +95,9 @@ void bind_model(py::module_& m) {
     ensemble_heatmaps(maps, w, out);
     return out;
   });
+
+  m.def("product_kernel", [] { return std::string(kernels::isa_name(kernels::active_isa())); },
+        "The packed-product kernel this process runs (generic, avx2 or avx512; GOHOME_KERNEL forces one).");
 
   // ---- weights, model --------------------------------------------------------------------
   m.def("expected_tensors", [](const ModelConfig& cfg) {

@@ -143,6 +143,26 @@ py::dict tensors_to_dict(const std::map<std::string, Tensor>& tensors) {
   return d;
 }
 
+Heatmap heatmap_from_support(const HeatmapGeometry& g, const I64Array& index, const F32Array& values) {
+  if (index.size() != values.size())
+    throw InputError("heatmap: " + std::to_string(index.size()) + " support indices for " +
+                     std::to_string(values.size()) + " values");
+  const int64_t pixels = static_cast<int64_t>(g.rows) * g.cols;
+  Heatmap h;
+  h.reset(g);
+  const int64_t* ix = index.data();
+  const float* v = values.data();
+  for (py::ssize_t i = 0; i < index.size(); ++i) {
+    if (ix[i] < 0 || ix[i] >= pixels || (i > 0 && ix[i] <= ix[i - 1]))
+      throw InputError("heatmap: support index " + std::to_string(ix[i]) + " at position " +
+                       std::to_string(i) + " is outside the " + std::to_string(pixels) +
+                       " pixels or not ascending");
+    h.values[ix[i]] = v[i];
+    h.support.push_back(static_cast<int>(ix[i]));
+  }
+  return h;
+}
+
 Heatmap heatmap_from_dense(const HeatmapGeometry& g, const F32Array& values) {
   if (values.size() != static_cast<py::ssize_t>(g.rows) * g.cols)
     throw InputError("heatmap: " + std::to_string(values.size()) + " values for " +

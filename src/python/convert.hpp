@@ -40,6 +40,7 @@ namespace py = pybind11;
 
 using F32Array = py::array_t<float, py::array::c_style | py::array::forcecast>;
 using F64Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using I64Array = py::array_t<int64_t, py::array::c_style | py::array::forcecast>;
 
 template <typename T>
 py::array_t<T> make_array(std::vector<py::ssize_t> shape) {
@@ -91,6 +92,8 @@ std::map<std::string, Tensor> tensors_from_dict(const py::dict& d);
 py::dict tensors_to_dict(const std::map<std::string, Tensor>& tensors);
 
 Heatmap heatmap_from_dense(const HeatmapGeometry& g, const F32Array& values);
+// Support = the given ascending pixel indices (a forward's sparse output), values beside them.
+Heatmap heatmap_from_support(const HeatmapGeometry& g, const I64Array& index, const F32Array& values);
 
 py::list end_points_to_list(const std::vector<EndPoint>& ends);
 

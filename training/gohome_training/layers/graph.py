@@ -24,8 +24,6 @@ class GraphConv(nn.Module):
         """x: (M, C) flat lane features; edges[r]: (2, E) int64 rows (dst, src) into x."""
         out = self._modules["self"](x)
         for r, e in zip(RELATIONS, edges):
-            if e.numel() == 0:
-                continue
             msg = self._modules[r](x.index_select(0, e[1]))
             out = out.scatter_add(0, e[0].unsqueeze(1).expand(-1, out.shape[1]), msg)
         return torch.relu(self.norm(out))

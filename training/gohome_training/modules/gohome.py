@@ -54,9 +54,9 @@ def pack_rows(mask: torch.Tensor):
     """
     b, m = mask.shape
     valid = mask.reshape(-1)
-    first_pad = (~mask & ((~mask).cumsum(1) == 1)).reshape(-1)
+    first_pad = (~mask & ((~mask).long().cumsum(1) == 1)).reshape(-1)
     kept = valid | first_pad
-    packed = kept.cumsum(0) - 1
+    packed = kept.long().cumsum(0) - 1  # integer cumsum: ONNX has no boolean CumSum
     keep = kept.nonzero().squeeze(1)
     row_sample = torch.arange(b, device=mask.device).repeat_interleave(m)
     pad_row = torch.zeros(b, dtype=packed.dtype, device=mask.device)
@@ -201,27 +201,30 @@ class GOHOME(nn.Module):
 
         # Image connection over the cells that land in the heatmap, per sample. Cells outside it
         # share one extra group (key past every pixel) instead of being masked out: no boolean
-        # indexing, whose backward is a dense accumulate; that group is dropped at the end.
+        # indexing, whose backward is a dense accumulate. One sentinel key of that group is always
+        # appended, so the group is always the last one and is dropped by a fixed slice: no
+        # data-dependent Python value, so the function traces (ONNX export) as it runs.
         pixels = self.grid.pixels
         flat_pixel = pixel.reshape(-1)
         inside = flat_pixel >= 0
         sample_of_cell = torch.arange(b, device=pixel.device).repeat_interleave(k * hw)
         outside_key = b * pixels
         key = torch.where(inside, sample_of_cell * pixels + flat_pixel, outside_key)
-        keys, inverse = torch.unique(key, return_inverse=True)
+        keys, inverse = torch.unique(torch.cat([key, key.new_full((1,), outside_key)]), return_inverse=True)
+        inverse = inverse[:-1]
         u = keys.shape[0]
-        n_inside = u - int(keys[-1] == outside_key) if u else 0
         feats = cell_feats.reshape(-1, rc)
-        count = torch.bincount(inverse, minlength=u).to(feats.dtype)
-        img = feats.new_zeros(u, rc).index_add(0, inverse, feats) / count.unsqueeze(1)
+        count = feats.new_zeros(u).scatter_add(0, inverse, torch.ones_like(inverse, dtype=feats.dtype))
+        count = count.clamp(min=1.0)  # the sentinel's group may hold no cell
+        img = feats.new_zeros(u, rc).scatter_add(0, inverse.unsqueeze(1).expand(-1, rc), feats) / count.unsqueeze(1)
         img2 = torch.relu(self.image_proj(torch.cat([img, count.unsqueeze(1)], dim=1)))
         back = torch.where(inside.unsqueeze(1), img2.index_select(0, inverse), 0.0)
 
         x = torch.cat([feats, back, geom.reshape(-1, geom.shape[-1])], dim=1)
         cell_prob = torch.sigmoid(self.cell_out(torch.relu(self.cell_hidden(x)))).squeeze(1)
-        prob_sum = cell_prob.new_zeros(u).index_add(0, inverse, cell_prob)
-        keys = keys[:n_inside]
-        values = (prob_sum / count)[:n_inside]
+        prob_sum = cell_prob.new_zeros(u).scatter_add(0, inverse, cell_prob)
+        keys = keys[:-1]
+        values = (prob_sum / count)[:-1]
         heatmap = torch.zeros(b * pixels, dtype=cell_prob.dtype, device=cell_prob.device)
         heatmap = heatmap.index_put((keys,), values).view(b, pixels)
         return dict(cell_feats=cell_feats, cell_pixel=pixel, cell_geom=geom,

@@ -1,0 +1,61 @@
+"""bench/compare_backends.py: the exported network (TorchScript, ONNX Runtime) predicts what the
+C++ Predictor predicts, and the bench's equality check stops on a backend that does not."""
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+WEIGHTS = ROOT / "models" / "gohome_interaction.safetensors"
+
+pytest.importorskip("onnxruntime", reason="onnxruntime is in training/requirements.txt; run make setup")
+
+
+def load_bench():
+    spec = importlib.util.spec_from_file_location("compare_backends", ROOT / "bench" / "compare_backends.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod  # dataclasses look their module up
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.skipif(not WEIGHTS.is_file(), reason="no bundled model")
+def test_every_backend_matches_the_cpp_predictor(tmp_path):
+    bench = load_bench()
+    out = tmp_path / "compare.json"
+    # Synthetic scene only: 9 targets with different lane and agent counts, so the traced and
+    # exported graphs run on shapes other than the one they were made from.
+    assert bench.main(["--locations", "--reps", "1", "--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    scene = res["results"]["synthetic 2x1:10"]
+    assert set(scene) == {"C++ Predictor", "torch eager", "TorchScript", "ONNX Runtime"}
+    assert all(r["targets"] >= 5 and r["median"] > 0 for r in scene.values())
+    for name, worst in res["equality"]["synthetic 2x1:10"].items():
+        assert worst["points_m"] <= bench.POINT_TOLERANCE_M, name
+        assert worst["probability"] <= bench.PROB_TOLERANCE, name
+
+
+def test_check_equal_stops_on_a_backend_that_differs():
+    bench = load_bench()
+
+    class Fixed:
+        def __init__(self, name, shift):
+            self.name, self.shift = name, shift
+
+        def predict(self, t):
+            modes = np.zeros((6, 30, 2)) + self.shift
+            return modes, np.full(6, 1 / 6)
+
+    class Cpp(Fixed):
+        def predict(self, t):
+            modes, probs = super().predict(t)
+            return modes, probs, False
+
+    targets = [bench.Target("s", None, None, 0, 1, 0.0)]
+    kept, worst = bench.check_equal(Cpp("C++", 0.0), [Fixed("same", 1e-5)], targets)
+    assert kept == targets and worst["same"]["points_m"] == pytest.approx(1e-5)
+    with pytest.raises(SystemExit, match="off differs from the C\\+\\+ Predictor"):
+        bench.check_equal(Cpp("C++", 0.0), [Fixed("off", 0.01)], targets)
