@@ -1,5 +1,7 @@
 #include "gohome/layers.hpp"
 
+#include "gohome/kernels/gates.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -185,19 +187,10 @@ void GRU::input_projection(ConstMat x, OutMat gi) const { linear_nt(x, weight_ih
 namespace {
 // One GRU cell update for `batch` rows: gi, gh hold the r, z, n pre-activations (gh with
 // b_hh added) in 3C consecutive columns at the given strides; h (batch, C) is updated in place.
+// The kernel of this CPU's instruction set (kernels/gates.hpp).
 void gru_gates(const float* gi, Index gi_stride, float* gh, Index gh_stride, OutMat h) {
-  using Arr = Eigen::Map<Eigen::ArrayXf>;
-  using ConstArr = Eigen::Map<const Eigen::ArrayXf>;
-  const Index c = h.cols();
-  for (Index b = 0; b < h.rows(); ++b) {
-    const float* i = gi + b * gi_stride;
-    float* g = gh + b * gh_stride;
-    Arr r(g, c), z(g + c, c), n(g + 2 * c, c), hb(h.row(b).data(), c);
-    r = (ConstArr(i, c) + r).logistic();
-    z = (ConstArr(i + c, c) + z).logistic();
-    n = (ConstArr(i + 2 * c, c) + r * n).tanh();
-    hb = n + z * (hb - n);  // torch's form of (1 - z) n + z h
-  }
+  kernels::gru_gates({gi, gi_stride, gh, gh_stride, h.data(), h.outerStride(), h.rows(),
+                      static_cast<int>(h.cols())});
 }
 }  // namespace
 

@@ -1,5 +1,6 @@
 // Kernel choice and weight packing. The choice is made once: PackedMatrix layouts depend on it.
 #include "gohome/kernels/gemm.hpp"
+#include "gohome/kernels/gates.hpp"
 
 #include <cstdlib>
 #include <algorithm>
@@ -101,6 +102,15 @@ void gemm(const float* a, std::ptrdiff_t lda, std::ptrdiff_t m, const PackedMatr
     case Isa::Avx512: gemm_avx512(g); break;
     case Isa::Avx2Fma: gemm_avx2(g); break;
     default: gemm_generic(g); break;
+  }
+}
+
+void gru_gates(const GruGatesArgs& args) {
+  if (args.rows == 0 || args.channels == 0) return;
+  switch (active_isa()) {
+    case Isa::Avx512: gru_gates_avx512(args); break;
+    case Isa::Avx2Fma: gru_gates_avx2(args); break;
+    default: gru_gates_generic(args); break;
   }
 }
 

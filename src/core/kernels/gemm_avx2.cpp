@@ -1,5 +1,6 @@
 // The AVX2+FMA kernel (8 floats per panel). Built with -mavx2 -mfma for this file only; called
 // only where the CPU has both (gemm.cpp).
+#include "gohome/kernels/gates.hpp"
 #include "gohome/kernels/gemm.hpp"
 
 #if defined(__x86_64__) || defined(__i386__)
@@ -31,9 +32,16 @@ struct Simd {
 #define GOHOME_GEMM_ENTRY gemm_avx2
 #include "gemm_tile.inc"
 
+#define GOHOME_GATES_WIDTH 8
+#define GOHOME_GATES_ENTRY gru_gates_avx2
+#include "gates.inc"
+
 #else
 #include "gohome/errors.hpp"
 void gohome::kernels::gemm_avx2(const GemmArgs&) {
   throw ConfigError("gemm_avx2: not built for this architecture");
+}
+void gohome::kernels::gru_gates_avx2(const GruGatesArgs&) {
+  throw ConfigError("gru_gates_avx2: not built for this architecture");
 }
 #endif

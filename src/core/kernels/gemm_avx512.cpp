@@ -1,5 +1,6 @@
 // The AVX-512 kernel (16 floats per panel). Built with -mavx512f -mavx512dq -mfma for this file
 // only; called only where the CPU has them (gemm.cpp).
+#include "gohome/kernels/gates.hpp"
 #include "gohome/kernels/gemm.hpp"
 
 #if defined(__x86_64__) || defined(__i386__)
@@ -29,9 +30,16 @@ struct Simd {
 #define GOHOME_GEMM_ENTRY gemm_avx512
 #include "gemm_tile.inc"
 
+#define GOHOME_GATES_WIDTH 16
+#define GOHOME_GATES_ENTRY gru_gates_avx512
+#include "gates.inc"
+
 #else
 #include "gohome/errors.hpp"
 void gohome::kernels::gemm_avx512(const GemmArgs&) {
   throw ConfigError("gemm_avx512: not built for this architecture");
+}
+void gohome::kernels::gru_gates_avx512(const GruGatesArgs&) {
+  throw ConfigError("gru_gates_avx512: not built for this architecture");
 }
 #endif

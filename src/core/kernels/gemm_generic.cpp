@@ -2,6 +2,7 @@
 // NEON on ARM), built with the baseline flags only.
 #include <cstring>
 
+#include "gohome/kernels/gates.hpp"
 #include "gohome/kernels/gemm.hpp"
 
 namespace {
@@ -25,3 +26,7 @@ struct Simd {
 
 #define GOHOME_GEMM_ENTRY gemm_generic
 #include "gemm_tile.inc"
+
+#define GOHOME_GATES_WIDTH 4
+#define GOHOME_GATES_ENTRY gru_gates_generic
+#include "gates.inc"

@@ -19,13 +19,15 @@ constexpr int rows_for(int np) { return imin(14, imax(1, Simd::kAccumulators / n
 // Rows in blocks that keep the block of a (and of y) in L1 while each group of panels is reused.
 constexpr Index kRowBlock = 48;
 
-// Rows [r0, r0 + MR) x panels [p0, p0 + NP) of y. Rows past m repeat the last row (computed,
-// not stored), so the register tile is always full. Only the last panel of y may be partial.
+// Rows [r0, min(r0 + MR, r_end)) x panels [p0, p0 + NP) of y. Rows past r_end (the end of the
+// row block) repeat the last row (computed, not stored), so the register tile is always full:
+// they belong to the next block, and storing them here would add an accumulating product twice.
+// Only the last panel of y may be partial.
 template <int MR, int NP>
-__attribute__((noinline)) void micro_kernel(const gohome::kernels::GemmArgs& g, Index r0, int p0) {
+__attribute__((noinline)) void micro_kernel(const gohome::kernels::GemmArgs& g, Index r0, Index r_end, int p0) {
   using V = typename Simd::V;
   constexpr int W = Simd::kWidth;
-  const Index valid = lmin(MR, g.m - r0);
+  const Index valid = lmin(MR, r_end - r0);
   const float* arow[MR];
   for (int r = 0; r < MR; ++r) arow[r] = g.a + (r0 + lmin(r, valid - 1)) * g.lda;
   const int c0 = p0 * W;
@@ -69,7 +71,7 @@ __attribute__((noinline)) void micro_kernel(const gohome::kernels::GemmArgs& g, 
 template <int NP>
 void panel_group(const gohome::kernels::GemmArgs& g, Index r_begin, Index r_end, int p0) {
   constexpr int MR = rows_for(NP);
-  for (Index r0 = r_begin; r0 < r_end; r0 += MR) micro_kernel<MR, NP>(g, r0, p0);
+  for (Index r0 = r_begin; r0 < r_end; r0 += MR) micro_kernel<MR, NP>(g, r0, r_end, p0);
 }
 
 }  // namespace
