@@ -58,9 +58,42 @@ if(GOHOME_NATIVE)
 endif()
 target_compile_definitions(gohome_core PUBLIC $<$<CONFIG:Release>:EIGEN_NO_DEBUG>)
 
+# ---- install: the core library, its headers and a CMake config (find_package(gohome_core),
+# target gohome::core), for a package that links the core without ROS. Under catkin the library
+# goes where catkin_package() says it is (lib/); a plain CMake build follows GNUInstallDirs.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+if(GOHOME_WITH_ROS)
+  set(GOHOME_INSTALL_LIBDIR ${CATKIN_GLOBAL_LIB_DESTINATION})
+  set(GOHOME_INSTALL_BINDIR ${CATKIN_PACKAGE_BIN_DESTINATION})
+  set(GOHOME_INSTALL_DATADIR ${CATKIN_PACKAGE_SHARE_DESTINATION})
+else()
+  set(GOHOME_INSTALL_LIBDIR ${CMAKE_INSTALL_LIBDIR})
+  set(GOHOME_INSTALL_BINDIR ${CMAKE_INSTALL_BINDIR})
+  set(GOHOME_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/gohome)
+endif()
+set(GOHOME_INSTALL_CMAKEDIR ${GOHOME_INSTALL_LIBDIR}/cmake/gohome_core)
+set_target_properties(gohome_core PROPERTIES EXPORT_NAME core)
+install(TARGETS gohome_core EXPORT gohome_coreTargets
+  ARCHIVE DESTINATION ${GOHOME_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${GOHOME_INSTALL_LIBDIR})
+# The inference headers only: the scene generator (gohome/sim) is not part of the installed API.
+install(DIRECTORY include/gohome DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN sim EXCLUDE)
+install(EXPORT gohome_coreTargets NAMESPACE gohome:: DESTINATION ${GOHOME_INSTALL_CMAKEDIR})
+configure_package_config_file(cmake/gohome_coreConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/gohome_coreConfig.cmake INSTALL_DESTINATION ${GOHOME_INSTALL_CMAKEDIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/gohome_coreConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/gohome_coreConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/gohome_coreConfigVersion.cmake DESTINATION ${GOHOME_INSTALL_CMAKEDIR})
+# The bundled weights and their model card: the predictor's default model_paths.
+install(FILES models/gohome_interaction.safetensors models/MODEL_CARD.md
+  DESTINATION ${GOHOME_INSTALL_DATADIR}/models)
+
 # ---- scene generator and geodesy (tests, demo, bench, training smoke data; never inference) --
 file(GLOB GOHOME_SIM_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/sim/*.cpp)
-add_library(gohome_sim ${GOHOME_SIM_SOURCES})
+# Static: only the tools, tests and the bindings link it, so nothing of it is installed.
+add_library(gohome_sim STATIC ${GOHOME_SIM_SOURCES})
 target_link_libraries(gohome_sim PUBLIC gohome_core)
 target_compile_options(gohome_sim PRIVATE -Wall -Wextra)
 
@@ -78,6 +111,7 @@ foreach(src ${GOHOME_TOOL_SOURCES})
   add_executable(${name} ${src})
   target_link_libraries(${name} gohome_sim)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src/tools)  # cli.hpp
+  install(TARGETS ${name} RUNTIME DESTINATION ${GOHOME_INSTALL_BINDIR})
 endforeach()
 
 # ---- Python bindings: the module lands inside training/gohome_training --------------------

@@ -6,9 +6,14 @@ find_package(catkin REQUIRED COMPONENTS
   tf2 tf2_ros tf2_geometry_msgs diagnostic_updater diagnostic_msgs message_generation)
 
 add_message_files(DIRECTORY msg FILES
-  MapLanelet.msg LaneletMap.msg
+  MapLanelet.msg LaneletMap.msg ObjectClass.msg
   TrackedObject.msg TrackedObjectArray.msg
-  PredictedTrajectory.msg ObjectPrediction.msg PredictionArray.msg)
+  PredictedTrajectory.msg ObjectPrediction.msg PredictionArray.msg
+  # Autoware's perception layout, for the nodelet's optional adapters (docs/ros.md)
+  AutowareObjectClassification.msg AutowareShape.msg
+  AutowareTrackedObjectKinematics.msg AutowareTrackedObject.msg AutowareTrackedObjects.msg
+  AutowarePredictedPath.msg AutowarePredictedObjectKinematics.msg AutowarePredictedObject.msg
+  AutowarePredictedObjects.msg)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 
 catkin_package(
@@ -77,11 +82,20 @@ else()
   message(WARNING "OpenCV core/imgproc/imgcodecs not found: demo_evaluator is not built")
 endif()
 
-install(TARGETS gohome_ros predictor_node
-  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
-  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# catkin_package(LIBRARIES gohome_ros) promises lib/, where the plugin description points too.
+install(TARGETS gohome_ros
+  LIBRARY DESTINATION ${CATKIN_GLOBAL_LIB_DESTINATION})
+install(TARGETS predictor_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+if(TARGET demo_evaluator)
+  install(TARGETS demo_evaluator RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+endif()
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
-install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY launch config rviz lcm_types DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY include/gohome_ros DESTINATION ${CATKIN_GLOBAL_INCLUDE_DESTINATION})
+# The LCM types for subscribers in vehicle software: C++ headers and the Python package.
+install(DIRECTORY ${GOHOME_LCM_CPP_DIR}/gohome_lcm DESTINATION ${CATKIN_GLOBAL_INCLUDE_DESTINATION})
+install(DIRECTORY ${GOHOME_LCM_PY_DIR}/gohome_lcm DESTINATION ${CATKIN_GLOBAL_PYTHON_DESTINATION}
+  PATTERN __pycache__ EXCLUDE)
 # Plain install, not catkin_install_python: its devel-space relays pin /usr/bin/python3, which lacks
 # the .venv wheels (numpy, pandas, pyproj, lcm) that the readers and the LCM example need; with no
 # relay, roslaunch runs scripts/* from the package, through `env python3` (.venv, scripts/env.sh).

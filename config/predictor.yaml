@@ -18,9 +18,10 @@ map_frame: ""
 tf_timeout: 0.2
 tf_queue_size: 5
 
-# Object classes to predict (TrackedObject.classification, lower case). Others are kept as
-# context agents. Classes the model does not cover get the physics fallback, flagged.
-predict_classes: ["vehicle", "car", "truck", "bus", "motorcycle"]
+# Object classes to predict, by the names of gohome/ObjectClass's constants in lower case
+# (vehicle, pedestrian, cyclist, motorcycle, bus, truck; another name stops the node). Others are
+# kept as context agents. Classes the model does not cover get the physics fallback, flagged.
+predict_classes: ["vehicle", "truck", "bus", "motorcycle"]
 # Threads that predict the targets of one message in parallel (>= 1). Each holds its own
 # Predictor (weights and map: memory grows with it); the targets are split in order, so the output
 # is the same for any value.
@@ -49,13 +50,23 @@ latency_warn_ms: 100.0
 # Subscriber queue of the tracks topic.
 queue_size: 5
 
-# Topics (relative names resolve in the node's namespace; launch files remap or override them).
-map_topic: map                                  # gohome/LaneletMap, latched
-tracks_topic: tracks                            # gohome/TrackedObjectArray
-predictions_topic: predictions                  # gohome/PredictionArray
-markers_topic: predictions/markers              # visualization_msgs/MarkerArray (RViz)
-heatmap_topic: predictions/heatmap              # nav_msgs/OccupancyGrid, when publish_heatmap
-processing_time_topic: predictions/processing_time  # std_msgs/Float64, ms per prediction cycle
+# Topics. Relative names resolve in the node's namespace (/gohome/map for a node at the root),
+# under gohome/ so that they never meet map_server's /map or another node's tracks; launch files
+# remap or override them.
+map_topic: gohome/map                           # gohome/LaneletMap, latched
+tracks_topic: gohome/tracks                     # gohome/TrackedObjectArray (input_format gohome)
+                                                # or gohome/AutowareTrackedObjects (autoware)
+predictions_topic: gohome/predictions           # gohome/PredictionArray
+markers_topic: gohome/predictions/markers       # visualization_msgs/MarkerArray (RViz)
+heatmap_topic: gohome/predictions/heatmap       # nav_msgs/OccupancyGrid, when publish_heatmap
+processing_time_topic: gohome/predictions/processing_time  # std_msgs/Float64, ms per prediction cycle
+# What the tracks topic carries: gohome (gohome/TrackedObjectArray) or autoware
+# (gohome/AutowareTrackedObjects: Autoware's TrackedObjects layout; ids from the UUIDs, the twist
+# in the object's frame).
+input_format: gohome
+# The predictions also in Autoware's PredictedObjects layout (gohome/AutowarePredictedObjects) on
+# this topic; "" = off. The UUIDs of Autoware input come back unchanged.
+autoware_predictions_topic: ""
 
 # RViz markers: one line strip per trajectory, coloured by probability (ns "gohome/<object id>",
 # id = mode rank: stable per object and mode).
@@ -63,7 +74,8 @@ publish_markers: true
 # Seconds a marker stays without being renewed (0 = until deleted): predictions vanish from RViz
 # when the predictor stops.
 marker_lifetime: 1.0
-# Heatmap of one target as an occupancy grid in the map frame (costs a dense heatmap per target).
+# Heatmap of one target as an occupancy grid in the map frame. Computed only while the topic
+# has a subscriber (it costs a dense heatmap per target).
 publish_heatmap: false
 # Which object's heatmap to publish; -1 = the first predicted object.
 heatmap_object_id: -1

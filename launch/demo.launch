@@ -32,7 +32,7 @@
     <param name="eval_time" value="$(eval float(eval_time) + float(time_offset))"/>
     <param name="output_png" value="$(arg output_png)"/>
     <param name="weights_note" value="$(arg weights_note)"/>
-    <remap from="heatmap" to="predictions/heatmap"/>
+    <remap from="heatmap" to="gohome/predictions/heatmap"/>
   </node>
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find gohome)/rviz/gohome.rviz"/>
 </launch>

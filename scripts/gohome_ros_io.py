@@ -11,11 +11,13 @@ import os
 import sys
 from pathlib import Path
 
-_ROOT = Path(__file__).resolve().parent.parent
 try:
-    import gohome_training  # noqa: F401  (editable install in .venv)
-except ImportError:  # running from a checkout without `pip install -e training`
-    sys.path.insert(0, str(_ROOT / "training"))
+    # The readers: the editable install in .venv (make build), the install space's copy
+    # (catkin_make install), or `pip install ./training`.
+    import gohome_training  # noqa: F401
+except ImportError as e:
+    sys.exit(f"gohome: the Python package gohome_training is not importable ({e}); run `make build` "
+             "in the repository, source the install space's setup.bash, or `pip install ./training`")
 
 MAP_FORMATS = ("lanelet2", "av2", "commonroad")
 SCENARIO_FORMATS = ("interaction", "av2", "commonroad")
@@ -113,6 +115,18 @@ def lanelets_to_msg(lanelets, frame_id: str, source: str, stamp=None):
         m.right_neighbors = [int(i) for i in l.right_neighbors]
         msg.lanelets.append(m)
     return msg
+
+
+def class_values() -> dict:
+    """Class name -> gohome/ObjectClass value, from the message's own constants."""
+    from gohome.msg import ObjectClass
+    return {k.lower(): v for k, v in vars(ObjectClass).items() if k.isupper() and isinstance(v, int)}
+
+
+def object_class(name: str):
+    """A gohome/ObjectClass for a dataset's class name; names it does not know are UNKNOWN."""
+    from gohome.msg import ObjectClass
+    return ObjectClass(value=class_values().get(name.lower(), ObjectClass.UNKNOWN))
 
 
 def yaw_quaternion(yaw: float):

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs every test suite: ctest over the catkin build (gtest executables and rostests), pytest,
-# and the core gtests again under ASan+UBSan (scripts/sanitize.sh).
+# the install space on its own (test/install_space.sh), and the core gtests again under
+# ASan+UBSan (scripts/sanitize.sh).
 # Fails if any suite fails or if a suite ran no test.
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -25,6 +26,9 @@ if [ -d "$root/training/tests" ]; then
 else
   echo "[test] training/tests missing"; status=1
 fi
+
+echo "=== install space (catkin_make install, used without the source tree) ==="
+"$root/test/install_space.sh" || status=1
 
 echo "=== sanitizers (core gtests and a predictor run under ASan+UBSan) ==="
 "$root/scripts/sanitize.sh" || status=1

@@ -2,6 +2,8 @@
 # Installs everything gohome needs on a fresh Debian 12 machine. Idempotent: safe to rerun.
 # Usage: scripts/setup.sh            (apt packages + .venv)
 #        GOHOME_SKIP_APT=1 scripts/setup.sh   (only the virtual environment)
+#        GOHOME_SKIP_VENV=1 scripts/setup.sh  (only the apt packages: enough to build and install
+#                                             the ROS package, e.g. a Docker build stage)
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$here"
@@ -39,6 +41,7 @@ if [[ "${GOHOME_SKIP_APT:-0}" != 1 ]]; then
   fi
 fi
 
+if [[ "${GOHOME_SKIP_VENV:-0}" == 1 ]]; then echo "[setup] done (apt only)"; exit 0; fi
 # One venv for ROS tools and training: Debian's python (not pyenv's) so rospy/roslaunch are visible.
 if [[ ! -x .venv/bin/python ]]; then
   echo "[setup] creating .venv"

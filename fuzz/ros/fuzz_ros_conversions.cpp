@@ -68,8 +68,7 @@ gohome::LaneletMap map_message(ByteReader& in) {
 gohome::TrackedObject object(ByteReader& in, double t) {
   gohome::TrackedObject o;
   o.id = in.small(6);
-  const char* classes[] = {"vehicle", "car", "pedestrian", "spaceship", "", "unknown"};
-  o.classification = classes[in.small(6)];
+  o.classification.value = static_cast<uint8_t>(in.small(9));  // 7 and 8 are no class
   o.pose.position.x = 10 * t + (in.flag() ? 0.0 : in.number(30));
   o.pose.position.y = in.flag() ? 0.0 : in.number(10);
   o.pose.position.z = in.flag() ? 0.0 : in.number(2);
@@ -135,7 +134,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     for (const auto& r : rejected)
       if (r.cause == gohome::InputFault::NonFinite || r.cause == gohome::InputFault::OutOfBounds) std::abort();
     gohome::PredictionArray out;
-    gohome_ros::to_msg(preds, cfg.dt, ros::Time(t), "map", [](int64_t) { return std::string("vehicle"); }, out);
+    gohome_ros::to_msg(preds, cfg.dt, ros::Time(t), "map", [](int64_t) { return gohome::AgentClass::Vehicle; }, out);
     for (const auto& o : out.objects)
       for (const auto& tr : o.trajectories)
         for (const auto& p : tr.poses)

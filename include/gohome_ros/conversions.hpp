@@ -1,7 +1,10 @@
 #pragma once
 // Message <-> core conversions. The only place that knows both; no prediction math in here.
+#include <array>
+#include <cstdint>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include <geometry_msgs/TransformStamped.h>
@@ -9,9 +12,13 @@
 #include <ros/time.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include "gohome/AutowarePredictedObjects.h"
+#include "gohome/AutowareTrackedObjects.h"
 #include "gohome/LaneletMap.h"
+#include "gohome/ObjectClass.h"
 #include "gohome/PredictionArray.h"
 #include "gohome/TrackedObject.h"
+#include "gohome/TrackedObjectArray.h"
 #include "gohome/predictor.hpp"
 #include "gohome_lcm/predictions_t.hpp"
 
@@ -37,9 +44,13 @@ struct ObjectFault {
 std::optional<ObjectFault> to_core_state(const gohome::TrackedObject& obj, double t,
                                          gohome::AgentState& state);
 
+// gohome/ObjectClass value -> core class; nullopt for a value that is none of its constants.
+std::optional<gohome::AgentClass> to_core_class(uint8_t value);
+gohome::ObjectClass to_msg_class(gohome::AgentClass cls);
+
 // Core predictions -> message. Trajectory point i is stamped t_now + (i+1)*dt; its yaw is the
 // direction of travel from the previous point (the first from the target's pose).
-// `classification(id)` gives each object's class string.
+// `classification(id)` gives each object's gohome::AgentClass.
 template <class ClassOf>
 void to_msg(const std::vector<gohome::Prediction>& preds, double dt, const ros::Time& t_now,
             const std::string& frame_id, ClassOf classification, gohome::PredictionArray& out);
@@ -58,9 +69,35 @@ nav_msgs::OccupancyGrid to_occupancy_grid(const gohome::Heatmap& heatmap, const 
 // The LCM mirror of a predictions message: the same content, field for field.
 gohome_lcm::predictions_t to_lcm(const gohome::PredictionArray& msg);
 
+// ---- Autoware's layout (msg/Autoware*.msg), the optional input and output of the nodelet ----
+using Uuid = boost::array<uint8_t, 16>;
+// The object id of a UUID: its first 8 bytes, little-endian. Two UUIDs that share them are one
+// id, so the predictor refuses both as a duplicate id rather than mixing their tracks.
+int64_t object_id_from_uuid(const Uuid& uuid);
+// The UUID of an object that came without one: the id's 8 bytes little-endian, then zeros.
+Uuid uuid_from_object_id(int64_t id);
+// The most probable label of an Autoware classification list, as a core class (TRAILER is a
+// truck, BICYCLE a cyclist; labels beyond PEDESTRIAN and an empty list are Unknown).
+gohome::AgentClass core_class_from_autoware(const std::vector<gohome::AutowareObjectClassification>& c);
+uint8_t autoware_label(gohome::AgentClass cls);
+// Autoware tracked objects -> gohome tracked objects, in the same frame: ids from the UUIDs
+// (each id's UUID is stored in `uuids`), the class from the most probable label, the twist
+// rotated from the object's own frame (Autoware's convention) into the header frame, and the
+// shape's dimensions as the size.
+gohome::TrackedObjectArray from_autoware(const gohome::AutowareTrackedObjects& msg,
+                                         std::unordered_map<int64_t, Uuid>& uuids);
+// Predictions -> Autoware predicted objects. `objects` are the tracked objects the predictions
+// answer, in the predictions' frame (the initial pose, twist and shape come from them; the twist
+// goes back into the object's own frame); `uuids` gives the UUID of an object that came with
+// one (uuid_from_object_id otherwise). Each path is the trajectory's poses, time_step = dt,
+// confidence = its probability.
+gohome::AutowarePredictedObjects to_autoware(const gohome::PredictionArray& preds, double dt,
+                                             const std::unordered_map<int64_t, gohome::TrackedObject>& objects,
+                                             const std::unordered_map<int64_t, Uuid>& uuids);
+
 // Implementation detail of to_msg, shared by its instantiations.
 void append_prediction(const gohome::Prediction& p, double dt, const ros::Time& t_now,
-                       const std::string& frame_id, const std::string& classification,
+                       const std::string& frame_id, gohome::AgentClass cls,
                        gohome::PredictionArray& out);
 
 template <class ClassOf>

@@ -17,10 +17,12 @@
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
 
+#include "gohome/AutowareTrackedObjects.h"
 #include "gohome/LaneletMap.h"
 #include "gohome/PredictionArray.h"
 #include "gohome/TrackedObjectArray.h"
 #include "gohome/predictor.hpp"
+#include "gohome_ros/conversions.hpp"
 #include "gohome_ros/track_history.hpp"
 
 namespace gohome_ros {
@@ -39,6 +41,8 @@ class PredictorNodelet : public nodelet::Nodelet {
   // map <- sensor transform at their stamp is known (then on_tracks) or tf_timeout passes
   // (then they are dropped, with a throttled warning).
   void on_tracks_received(const gohome::TrackedObjectArray::ConstPtr& msg);
+  // ~input_format autoware: converted (from_autoware), then as on_tracks_received.
+  void on_autoware_tracks(const gohome::AutowareTrackedObjects::ConstPtr& msg);
   void on_tf_retry(const ros::WallTimerEvent&);
   void release_transformable();  // holds mutex_
   void on_tracks(const gohome::TrackedObjectArray::ConstPtr& msg);  // holds mutex_
@@ -54,7 +58,7 @@ class PredictorNodelet : public nodelet::Nodelet {
 
   // Parameters (config/predictor.yaml declares each, with its default and meaning).
   std::string map_frame_param_;
-  std::unordered_set<std::string> predict_classes_;
+  std::unordered_set<int> predict_classes_;  // gohome::AgentClass values
   double predict_rate_ = 0, warn_throttle_ = 0, track_timeout_ = 0, tf_timeout_ = 0;
   size_t tf_queue_size_ = 1;
   double diagnostic_period_ = 1, fallback_warn_share_ = 0.5, latency_warn_ms_ = 100, marker_lifetime_ = 1;
@@ -81,7 +85,12 @@ class PredictorNodelet : public nodelet::Nodelet {
   std::string map_frame_, map_source_;
   size_t map_lanelets_ = 0, map_pieces_ = 0;
   std::vector<int64_t> current_targets_;          // predicted at the last tracks message
-  std::unordered_map<int64_t, std::string> classification_;  // of the last tracks message
+  std::unordered_map<int64_t, gohome::AgentClass> classification_;  // of the last tracks message
+  // Autoware output: the last tracks message's objects in the map frame, and the UUIDs that
+  // Autoware input came with (by object id).
+  bool autoware_output_ = false;
+  std::unordered_map<int64_t, gohome::TrackedObject> objects_in_map_;
+  std::unordered_map<int64_t, Uuid> uuids_;
   std::unordered_map<int64_t, int> seen_in_message_;  // object id -> count, reused per message
   std::vector<gohome::Rejection> rejected_;       // of the last prediction, reused
   ros::Time last_stamp_;                           // of the last tracks message used
@@ -102,7 +111,7 @@ class PredictorNodelet : public nodelet::Nodelet {
   std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
 
   ros::Subscriber map_sub_, tracks_sub_;
-  ros::Publisher predictions_pub_, markers_pub_, heatmap_pub_, time_pub_;
+  ros::Publisher predictions_pub_, markers_pub_, heatmap_pub_, time_pub_, autoware_pub_;
   ros::Timer timer_, diagnostics_timer_;
 };
 

@@ -27,7 +27,142 @@ geometry_msgs::Quaternion yaw_to_quaternion(double yaw) {
 
 bool finite(double v) { return std::isfinite(v); }
 
+using gohome::AgentClass;
+using Label = gohome::AutowareObjectClassification;
+
+// The message constants are the core enum's values (msg/ObjectClass.msg).
+static_assert(gohome::ObjectClass::UNKNOWN == static_cast<int>(AgentClass::Unknown) &&
+              gohome::ObjectClass::VEHICLE == static_cast<int>(AgentClass::Vehicle) &&
+              gohome::ObjectClass::PEDESTRIAN == static_cast<int>(AgentClass::Pedestrian) &&
+              gohome::ObjectClass::CYCLIST == static_cast<int>(AgentClass::Cyclist) &&
+              gohome::ObjectClass::MOTORCYCLE == static_cast<int>(AgentClass::Motorcycle) &&
+              gohome::ObjectClass::BUS == static_cast<int>(AgentClass::Bus) &&
+              gohome::ObjectClass::TRUCK == static_cast<int>(AgentClass::Truck),
+              "msg/ObjectClass.msg and gohome::AgentClass disagree");
+
+// A planar vector turned by yaw (object frame -> header frame for +yaw).
+geometry_msgs::Vector3 rotate(const geometry_msgs::Vector3& v, double yaw) {
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  geometry_msgs::Vector3 out;
+  out.x = c * v.x - s * v.y;
+  out.y = s * v.x + c * v.y;
+  out.z = v.z;
+  return out;
+}
+
 }  // namespace
+
+std::optional<AgentClass> to_core_class(uint8_t value) {
+  if (value > gohome::ObjectClass::TRUCK) return std::nullopt;
+  return static_cast<AgentClass>(value);
+}
+
+gohome::ObjectClass to_msg_class(AgentClass cls) {
+  gohome::ObjectClass out;
+  out.value = static_cast<uint8_t>(cls);
+  return out;
+}
+
+int64_t object_id_from_uuid(const Uuid& uuid) {
+  uint64_t id = 0;
+  for (int i = 7; i >= 0; --i) id = (id << 8) | uuid[static_cast<size_t>(i)];
+  return static_cast<int64_t>(id);
+}
+
+Uuid uuid_from_object_id(int64_t id) {
+  Uuid out{};
+  uint64_t v = static_cast<uint64_t>(id);
+  for (size_t i = 0; i < 8; ++i, v >>= 8) out[i] = static_cast<uint8_t>(v & 0xff);
+  return out;
+}
+
+AgentClass core_class_from_autoware(const std::vector<Label>& labels) {
+  const Label* best = nullptr;
+  for (const auto& l : labels)
+    if (!best || l.probability > best->probability) best = &l;
+  if (!best) return AgentClass::Unknown;
+  switch (best->label) {
+    case Label::CAR: return AgentClass::Vehicle;
+    case Label::TRUCK: case Label::TRAILER: return AgentClass::Truck;
+    case Label::BUS: return AgentClass::Bus;
+    case Label::MOTORCYCLE: return AgentClass::Motorcycle;
+    case Label::BICYCLE: return AgentClass::Cyclist;
+    case Label::PEDESTRIAN: return AgentClass::Pedestrian;
+    default: return AgentClass::Unknown;
+  }
+}
+
+uint8_t autoware_label(AgentClass cls) {
+  switch (cls) {
+    case AgentClass::Vehicle: return Label::CAR;
+    case AgentClass::Truck: return Label::TRUCK;
+    case AgentClass::Bus: return Label::BUS;
+    case AgentClass::Motorcycle: return Label::MOTORCYCLE;
+    case AgentClass::Cyclist: return Label::BICYCLE;
+    case AgentClass::Pedestrian: return Label::PEDESTRIAN;
+    case AgentClass::Unknown: break;
+  }
+  return Label::UNKNOWN;
+}
+
+gohome::TrackedObjectArray from_autoware(const gohome::AutowareTrackedObjects& msg,
+                                         std::unordered_map<int64_t, Uuid>& uuids) {
+  gohome::TrackedObjectArray out;
+  out.header = msg.header;
+  out.objects.resize(msg.objects.size());
+  for (size_t i = 0; i < msg.objects.size(); ++i) {
+    const auto& a = msg.objects[i];
+    auto& o = out.objects[i];
+    o.id = object_id_from_uuid(a.object_id);
+    uuids[o.id] = a.object_id;
+    o.classification = to_msg_class(core_class_from_autoware(a.classification));
+    o.pose = a.kinematics.pose_with_covariance.pose;
+    // A bad quaternion gives a NaN yaw here; to_core_state refuses the object for it.
+    const double yaw = tf2::getYaw(o.pose.orientation);
+    o.twist.linear = rotate(a.kinematics.twist_with_covariance.twist.linear, yaw);
+    o.twist.angular = a.kinematics.twist_with_covariance.twist.angular;
+    o.dimensions = a.shape.dimensions;
+  }
+  return out;
+}
+
+gohome::AutowarePredictedObjects to_autoware(const gohome::PredictionArray& preds, double dt,
+                                             const std::unordered_map<int64_t, gohome::TrackedObject>& objects,
+                                             const std::unordered_map<int64_t, Uuid>& uuids) {
+  gohome::AutowarePredictedObjects out;
+  out.header = preds.header;
+  out.objects.resize(preds.objects.size());
+  for (size_t i = 0; i < preds.objects.size(); ++i) {
+    const auto& p = preds.objects[i];
+    auto& a = out.objects[i];
+    const auto uuid = uuids.find(p.id);
+    a.object_id = uuid != uuids.end() ? uuid->second : uuid_from_object_id(p.id);
+    a.existence_probability = 1.0f;
+    Label label;
+    label.label = autoware_label(to_core_class(p.classification.value).value_or(AgentClass::Unknown));
+    label.probability = 1.0f;
+    a.classification.push_back(label);
+    a.shape.type = gohome::AutowareShape::BOUNDING_BOX;
+    const auto obj = objects.find(p.id);
+    if (obj != objects.end()) {
+      a.kinematics.initial_pose_with_covariance.pose = obj->second.pose;
+      const double yaw = tf2::getYaw(obj->second.pose.orientation);
+      a.kinematics.initial_twist_with_covariance.twist.linear = rotate(obj->second.twist.linear, -yaw);
+      a.kinematics.initial_twist_with_covariance.twist.angular = obj->second.twist.angular;
+      a.shape.dimensions = obj->second.dimensions;
+    }
+    a.kinematics.predicted_paths.resize(p.trajectories.size());
+    for (size_t k = 0; k < p.trajectories.size(); ++k) {
+      const auto& t = p.trajectories[k];
+      auto& path = a.kinematics.predicted_paths[k];
+      path.time_step = ros::Duration(dt);
+      path.confidence = static_cast<float>(t.probability);
+      path.path.reserve(t.poses.size());
+      for (const auto& ps : t.poses) path.path.push_back(ps.pose);
+    }
+  }
+  return out;
+}
 
 std::vector<gohome::Lanelet> to_core(const gohome::LaneletMap& msg) {
   std::vector<gohome::Lanelet> out(msg.lanelets.size());
@@ -86,11 +221,11 @@ std::optional<ObjectFault> to_core_state(const gohome::TrackedObject& obj, doubl
 }
 
 void append_prediction(const gohome::Prediction& p, double dt, const ros::Time& t_now,
-                       const std::string& frame_id, const std::string& classification,
+                       const std::string& frame_id, AgentClass cls,
                        gohome::PredictionArray& out) {
   gohome::ObjectPrediction o;
   o.id = p.agent_id;
-  o.classification = classification;
+  o.classification = to_msg_class(cls);
   o.fallback = p.fallback;
   o.fallback_reason = p.fallback_reason;
   o.trajectories.resize(p.modes.size());
@@ -184,7 +319,8 @@ gohome_lcm::predictions_t to_lcm(const gohome::PredictionArray& msg) {
     const auto& o = msg.objects[i];
     auto& lo = out.objects[i];
     lo.id = o.id;
-    lo.classification = o.classification;
+    // LCM keeps the class name: older subscribers read it as they always did.
+    lo.classification = gohome::to_string(to_core_class(o.classification.value).value_or(AgentClass::Unknown));
     lo.fallback = o.fallback;
     lo.fallback_reason = o.fallback_reason;
     lo.num_trajectories = static_cast<int32_t>(o.trajectories.size());

@@ -29,6 +29,10 @@ struct Sample {
   double t, x, y;
 };
 
+const char* class_name(const gohome::ObjectPrediction& o) {
+  return gohome::to_string(gohome_ros::to_core_class(o.classification.value).value_or(gohome::AgentClass::Unknown));
+}
+
 class DemoEvaluator {
  public:
   DemoEvaluator() : pnh_("~"), listener_(buffer_) {
@@ -36,9 +40,9 @@ class DemoEvaluator {
     pnh_.param<std::string>("output_png", output_png_, "gohome_demo.png");
     pnh_.param("idle_timeout", idle_timeout_, 5.0);
     pnh_.param<std::string>("weights_note", weights_note_, "");
-    map_sub_ = nh_.subscribe("map", 1, &DemoEvaluator::on_map, this);
-    tracks_sub_ = nh_.subscribe("tracks", 50, &DemoEvaluator::on_tracks, this);
-    preds_sub_ = nh_.subscribe("predictions", 10, &DemoEvaluator::on_predictions, this);
+    map_sub_ = nh_.subscribe("gohome/map", 1, &DemoEvaluator::on_map, this);
+    tracks_sub_ = nh_.subscribe("gohome/tracks", 50, &DemoEvaluator::on_tracks, this);
+    preds_sub_ = nh_.subscribe("gohome/predictions", 10, &DemoEvaluator::on_predictions, this);
     heatmap_sub_ = nh_.subscribe("heatmap", 10, &DemoEvaluator::on_heatmap, this);
     timer_ = nh_.createWallTimer(ros::WallDuration(0.2), &DemoEvaluator::on_timer, this);
     last_activity_ = ros::WallTime::now();
@@ -130,12 +134,12 @@ class DemoEvaluator {
       }
       if (steps == 0) {
         std::printf("%8ld %-10s %-8s %6s   (no ground truth after t_now: object left)\n",
-                    static_cast<long>(o.id), o.classification.c_str(),
+                    static_cast<long>(o.id), class_name(o),
                     o.fallback ? "fallback" : "network", "0");
         continue;
       }
       std::printf("%8ld %-10s %-8s %6zu %8.2fm %8.2fm %8.2fm %8.2fm\n", static_cast<long>(o.id),
-                  o.classification.c_str(), o.fallback ? "fallback" : "network", steps, min_ade,
+                  class_name(o), o.fallback ? "fallback" : "network", steps, min_ade,
                   min_fde, ade1, fde1);
       sum_ade += min_ade;
       sum_fde += min_fde;

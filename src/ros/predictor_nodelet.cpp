@@ -1,12 +1,12 @@
 #include "gohome_ros/predictor_nodelet.hpp"
 
 #include <algorithm>
-#include <cctype>
 #include <cinttypes>
 #include <cstdio>
 #include <future>
 #include <sstream>
 
+#include <boost/make_shared.hpp>
 #include <nav_msgs/OccupancyGrid.h>
 #include <pluginlib/class_list_macros.hpp>
 #include <std_msgs/Float64.h>
@@ -28,11 +28,6 @@ T require(const ros::NodeHandle& nh, const std::string& name) {
     throw std::runtime_error("parameter " + nh.resolveName(name) +
                              " is not set (load config/predictor.yaml, see docs/ros.md)");
   return value;
-}
-
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
-  return s;
 }
 
 // A short fingerprint of the model config, so that /diagnostics tells two models apart.
@@ -69,8 +64,18 @@ void PredictorNodelet::onInit() {
     const auto model_paths = require<std::vector<std::string>>(pnh, "model_paths");
     const auto ensemble_weights = require<std::vector<double>>(pnh, "ensemble_weights");
     map_frame_param_ = require<std::string>(pnh, "map_frame");
-    for (const auto& c : require<std::vector<std::string>>(pnh, "predict_classes"))
-      predict_classes_.insert(lower(c));
+    for (const auto& c : require<std::vector<std::string>>(pnh, "predict_classes")) {
+      const gohome::AgentClass cls = gohome::agent_class_from_string(c);
+      if (cls == gohome::AgentClass::Unknown)
+        throw std::runtime_error("parameter ~predict_classes: '" + c + "' is not a class (vehicle, "
+                                 "pedestrian, cyclist, motorcycle, bus, truck)");
+      predict_classes_.insert(static_cast<int>(cls));
+    }
+    const auto input_format = require<std::string>(pnh, "input_format");
+    if (input_format != "gohome" && input_format != "autoware")
+      throw std::runtime_error("parameter ~input_format is '" + input_format + "', not gohome or autoware");
+    const auto autoware_topic = require<std::string>(pnh, "autoware_predictions_topic");
+    autoware_output_ = !autoware_topic.empty();
     predict_rate_ = require<double>(pnh, "predict_rate");
     track_timeout_ = require<double>(pnh, "track_timeout");
     tf_timeout_ = require<double>(pnh, "tf_timeout");
@@ -102,7 +107,6 @@ void PredictorNodelet::onInit() {
     const auto heatmap_topic = require<std::string>(pnh, "heatmap_topic");
     const auto time_topic = require<std::string>(pnh, "processing_time_topic");
     if (model_paths.empty()) throw std::runtime_error("parameter ~model_paths is empty");
-    options_.return_heatmap = publish_heatmap_;
 
     const int threads = require<int>(pnh, "threads");
     if (threads < 1) throw std::runtime_error("parameter ~threads must be >= 1");
@@ -134,8 +138,12 @@ void PredictorNodelet::onInit() {
       markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>(markers_topic, 10);
     if (publish_heatmap_) heatmap_pub_ = nh.advertise<nav_msgs::OccupancyGrid>(heatmap_topic, 2);
     time_pub_ = nh.advertise<std_msgs::Float64>(time_topic, 10);
+    if (autoware_output_) autoware_pub_ = nh.advertise<gohome::AutowarePredictedObjects>(autoware_topic, 10);
     map_sub_ = nh.subscribe(map_topic, 1, &PredictorNodelet::on_map, this);
-    tracks_sub_ = nh.subscribe(tracks_topic, queue_size, &PredictorNodelet::on_tracks_received, this);
+    if (input_format == "autoware")
+      tracks_sub_ = nh.subscribe(tracks_topic, queue_size, &PredictorNodelet::on_autoware_tracks, this);
+    else
+      tracks_sub_ = nh.subscribe(tracks_topic, queue_size, &PredictorNodelet::on_tracks_received, this);
     if (predict_rate_ > 0)
       timer_ = nh.createTimer(ros::Duration(1.0 / predict_rate_), &PredictorNodelet::on_timer, this);
 
@@ -238,6 +246,17 @@ void PredictorNodelet::on_tracks_received(const gohome::TrackedObjectArray::Cons
   release_transformable();
 }
 
+void PredictorNodelet::on_autoware_tracks(const gohome::AutowareTrackedObjects::ConstPtr& msg) {
+  gohome::TrackedObjectArray::Ptr converted;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    // The UUIDs of the objects seen lately: a long run must not keep every UUID it ever saw.
+    if (uuids_.size() > 4 * msg->objects.size() + 1024) uuids_.clear();
+    converted = boost::make_shared<gohome::TrackedObjectArray>(from_autoware(*msg, uuids_));
+  }
+  on_tracks_received(converted);
+}
+
 void PredictorNodelet::on_tf_retry(const ros::WallTimerEvent&) {
   std::lock_guard<std::mutex> lock(mutex_);
   release_transformable();
@@ -297,6 +316,7 @@ void PredictorNodelet::on_tracks(const gohome::TrackedObjectArray::ConstPtr& msg
   ++counters_.tracks_used;
   current_targets_.clear();
   classification_.clear();
+  objects_in_map_.clear();
   seen_in_message_.clear();
   for (const auto& raw : msg->objects) ++seen_in_message_[raw.id];
   for (const auto& raw : msg->objects) {
@@ -312,14 +332,17 @@ void PredictorNodelet::on_tracks(const gohome::TrackedObjectArray::ConstPtr& msg
       reject(fault->cause, fault->message + ": object skipped");
       continue;
     }
-    const std::string cls_name = lower(obj.classification);
-    const gohome::AgentClass cls = gohome::agent_class_from_string(cls_name);
-    if (cls == gohome::AgentClass::Unknown && cls_name != "unknown")
-      warn_once("class:" + cls_name, "object " + std::to_string(obj.id) + " has unknown class '" +
-                                         obj.classification + "': kept as context, not predicted");
+    const std::optional<gohome::AgentClass> known = to_core_class(obj.classification.value);
+    if (!known) {
+      const std::string value = std::to_string(obj.classification.value);
+      warn_once("class:" + value, "object " + std::to_string(obj.id) + " has class value " + value +
+                                      ", not a gohome/ObjectClass constant: kept as context, not predicted");
+    }
+    const gohome::AgentClass cls = known.value_or(gohome::AgentClass::Unknown);
     history_->add(obj.id, cls, obj.dimensions.x, obj.dimensions.y, state);
-    classification_[obj.id] = cls_name;
-    if (cls != gohome::AgentClass::Unknown && predict_classes_.count(cls_name))
+    classification_[obj.id] = cls;
+    if (autoware_output_) objects_in_map_[obj.id] = obj;
+    if (cls != gohome::AgentClass::Unknown && predict_classes_.count(static_cast<int>(cls)))
       current_targets_.push_back(obj.id);
   }
   last_stamp_ = stamp;
@@ -361,6 +384,8 @@ void PredictorNodelet::predict_and_publish() {
   const ros::WallTime start = ros::WallTime::now();
   const double t_now = history_->last_time();
   std::vector<gohome::Prediction> preds;
+  // A dense heatmap per target costs; only when someone listens.
+  options_.return_heatmap = publish_heatmap_ && heatmap_pub_.getNumSubscribers() > 0;
   try {
     // Agents the core refuses are left out of the scene and named; the rest are served.
     preds = predict_targets(t_now);
@@ -382,6 +407,7 @@ void PredictorNodelet::predict_and_publish() {
   predictions_pub_.publish(out);
   if (lcm_ && !lcm_->publish(out))
     warn_once("lcm:publish", "LCM publish on channel " + lcm_->channel() + " failed");
+  if (autoware_output_) autoware_pub_.publish(to_autoware(out, predictor_->config().dt, objects_in_map_, uuids_));
   if (publish_markers_) markers_pub_.publish(to_markers(out, marker_lifetime_));
   if (publish_heatmap_) {
     for (const auto& p : preds) {

@@ -9,7 +9,7 @@ import rospy
 from geometry_msgs.msg import Point
 from rosgraph_msgs.msg import Log
 
-from gohome.msg import LaneletMap, MapLanelet, TrackedObject, TrackedObjectArray
+from gohome.msg import LaneletMap, MapLanelet, ObjectClass, TrackedObject, TrackedObjectArray
 
 LANE_WIDTH = 3.5
 
@@ -36,10 +36,20 @@ def straight_road_map(frame="map", length=200.0, lanes=2, source="test straight 
     return msg
 
 
+def class_name(value):
+    """gohome/ObjectClass value -> lower-case name (what the LCM mirror carries)."""
+    names = {v: k.lower() for k, v in vars(ObjectClass).items() if k.isupper() and isinstance(v, int)}
+    return names.get(value, "unknown")
+
+
 def obj(oid, x, y, yaw=0.0, v=10.0, cls="vehicle"):
+    """A tracked object; cls is a class name (vehicle, ...) or an ObjectClass value."""
     o = TrackedObject()
     o.id = oid
-    o.classification = cls
+    if isinstance(cls, str):
+        values = {k.lower(): v for k, v in vars(ObjectClass).items() if k.isupper() and isinstance(v, int)}
+        cls = values[cls]
+    o.classification.value = cls
     o.pose.position.x, o.pose.position.y = x, y
     o.pose.orientation.z, o.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
     o.twist.linear.x, o.twist.linear.y = v * math.cos(yaw), v * math.sin(yaw)
@@ -204,14 +214,14 @@ class LogCounter:
 
 
 class PredictorInputs:
-    """What a test drives a predictor with: latched /map, /tracks and a static transform
-    map -> odom (x, y, yaw), sent at once."""
+    """What a test drives a predictor with: latched /gohome/map, /gohome/tracks (of tracks_type)
+    and a static transform map -> odom (x, y, yaw), sent at once."""
 
-    def __init__(self, odom=(0.0, 0.0, 0.0)):
+    def __init__(self, odom=(0.0, 0.0, 0.0), tracks_type=TrackedObjectArray):
         import tf2_ros
         from geometry_msgs.msg import TransformStamped
-        self.map_pub = rospy.Publisher("/map", LaneletMap, queue_size=1, latch=True)
-        self.tracks_pub = rospy.Publisher("/tracks", TrackedObjectArray, queue_size=10)
+        self.map_pub = rospy.Publisher("/gohome/map", LaneletMap, queue_size=1, latch=True)
+        self.tracks_pub = rospy.Publisher("/gohome/tracks", tracks_type, queue_size=10)
         self.tf = tf2_ros.StaticTransformBroadcaster()
         t = TransformStamped()
         t.header.frame_id, t.child_frame_id = "map", "odom"

@@ -36,7 +36,7 @@ class BadInput(unittest.TestCase):
         self.K = rospy.get_param("~num_modes")
         self.dt = rospy.get_param("~dt")
         self.log = RosoutCollector()
-        self.preds = Recorder("/predictions", PredictionArray)
+        self.preds = Recorder("/gohome/predictions", PredictionArray)
         self.inputs = PredictorInputs((ODOM_X, ODOM_Y, ODOM_YAW))
         self.map_pub, self.tracks_pub = self.inputs.map_pub, self.inputs.tracks_pub
         self.x = 0.0
@@ -78,9 +78,9 @@ class BadInput(unittest.TestCase):
         self.expect_prediction(self.send([nan]), [1, 3], "NaN pose of object 2")
         self.expect_log("object 2 has a non-finite position")
 
-        self.expect_prediction(self.send([obj(4, self.x, 3.5, cls="spaceship")]), [1, 3],
+        self.expect_prediction(self.send([obj(4, self.x, 3.5, cls=42)]), [1, 3],
                                "unknown class of object 4")
-        self.expect_log("unknown class 'spaceship'")
+        self.expect_log("object 4 has class value 42, not a gohome/ObjectClass constant")
 
         far = obj(5, self.x, 0.0)
         far.pose.position.y = 1e30

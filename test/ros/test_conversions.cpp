@@ -200,7 +200,7 @@ TEST(Conversions, PredictionStampsYawAndLcmMirror) {
   tr.probability = 1.0;
   p.modes.push_back(tr);
   gohome::PredictionArray msg;
-  gohome_ros::to_msg({p}, 0.1, ros::Time(5.0), "map", [](int64_t) { return std::string("vehicle"); }, msg);
+  gohome_ros::to_msg({p}, 0.1, ros::Time(5.0), "map", [](int64_t) { return gohome::AgentClass::Vehicle; }, msg);
   msg.header.seq = 3;
   ASSERT_EQ(msg.objects.size(), 1u);
   const auto& poses = msg.objects[0].trajectories[0].poses;
@@ -242,4 +242,104 @@ TEST(Conversions, MapMessageToCoreLanelets) {
   EXPECT_TRUE(core[0].left_bound.empty());
   EXPECT_EQ(core[0].width, 3.5);
   EXPECT_EQ(core[0].successors, std::vector<int64_t>{9});
+}
+
+TEST(Conversions, ObjectClassValuesAreTheCoreClasses) {
+  for (int v = 0; v <= gohome::ObjectClass::TRUCK; ++v) {
+    const auto cls = gohome_ros::to_core_class(static_cast<uint8_t>(v));
+    ASSERT_TRUE(cls.has_value()) << v;
+    EXPECT_EQ(gohome_ros::to_msg_class(*cls).value, v);
+  }
+  EXPECT_EQ(gohome_ros::to_core_class(gohome::ObjectClass::PEDESTRIAN), gohome::AgentClass::Pedestrian);
+  EXPECT_FALSE(gohome_ros::to_core_class(gohome::ObjectClass::TRUCK + 1).has_value());
+  EXPECT_FALSE(gohome_ros::to_core_class(255).has_value());
+}
+
+TEST(Conversions, UuidAndObjectIdRoundTrip) {
+  gohome_ros::Uuid u{};
+  for (size_t i = 0; i < 16; ++i) u[i] = static_cast<uint8_t>(0xf0 + i);
+  const int64_t id = gohome_ros::object_id_from_uuid(u);
+  EXPECT_EQ(static_cast<uint64_t>(id), 0xf7f6f5f4f3f2f1f0ull);  // bytes 0-7, little-endian
+  for (int64_t v : {int64_t{0}, int64_t{42}, int64_t{-3}, int64_t{9000000000LL}}) {
+    const auto back = gohome_ros::uuid_from_object_id(v);
+    EXPECT_EQ(gohome_ros::object_id_from_uuid(back), v);
+    for (size_t i = 8; i < 16; ++i) EXPECT_EQ(back[i], 0);
+  }
+}
+
+TEST(Conversions, AutowareClassesMapBothWays) {
+  using L = gohome::AutowareObjectClassification;
+  auto one = [](uint8_t label, float p) { L l; l.label = label; l.probability = p; return l; };
+  EXPECT_EQ(gohome_ros::core_class_from_autoware({one(L::CAR, 1)}), gohome::AgentClass::Vehicle);
+  EXPECT_EQ(gohome_ros::core_class_from_autoware({one(L::TRAILER, 1)}), gohome::AgentClass::Truck);
+  EXPECT_EQ(gohome_ros::core_class_from_autoware({one(L::BICYCLE, 1)}), gohome::AgentClass::Cyclist);
+  EXPECT_EQ(gohome_ros::core_class_from_autoware({}), gohome::AgentClass::Unknown);
+  EXPECT_EQ(gohome_ros::core_class_from_autoware({one(11, 1)}), gohome::AgentClass::Unknown);
+  // The most probable label decides, wherever it is in the list.
+  EXPECT_EQ(gohome_ros::core_class_from_autoware({one(L::CAR, 0.3f), one(L::PEDESTRIAN, 0.6f), one(L::BUS, 0.1f)}),
+            gohome::AgentClass::Pedestrian);
+  for (auto c : {gohome::AgentClass::Vehicle, gohome::AgentClass::Pedestrian, gohome::AgentClass::Cyclist,
+                 gohome::AgentClass::Motorcycle, gohome::AgentClass::Bus, gohome::AgentClass::Truck})
+    EXPECT_EQ(gohome_ros::core_class_from_autoware({one(gohome_ros::autoware_label(c), 1)}), c);
+}
+
+TEST(Conversions, AutowareTracksInAndPredictionsOut) {
+  gohome::AutowareTrackedObjects in;
+  in.header.frame_id = "map";
+  in.header.stamp = ros::Time(7.0);
+  in.objects.resize(1);
+  auto& a = in.objects[0];
+  for (size_t i = 0; i < 16; ++i) a.object_id[i] = static_cast<uint8_t>(i + 1);
+  a.classification.push_back([] { gohome::AutowareObjectClassification l; l.label = l.BUS; l.probability = 1; return l; }());
+  a.kinematics.pose_with_covariance.pose.position.x = 3;
+  a.kinematics.pose_with_covariance.pose.orientation = yaw_q(M_PI / 2);  // heading north
+  a.kinematics.twist_with_covariance.twist.linear.x = 5;                 // forward, object frame
+  a.shape.dimensions.x = 12;
+  a.shape.dimensions.y = 2.5;
+  std::unordered_map<int64_t, gohome_ros::Uuid> uuids;
+  const gohome::TrackedObjectArray tracks = gohome_ros::from_autoware(in, uuids);
+  ASSERT_EQ(tracks.objects.size(), 1u);
+  const auto& o = tracks.objects[0];
+  EXPECT_EQ(tracks.header.frame_id, "map");
+  EXPECT_EQ(tracks.header.stamp, ros::Time(7.0));
+  EXPECT_EQ(o.id, gohome_ros::object_id_from_uuid(a.object_id));
+  EXPECT_EQ(o.classification.value, gohome::ObjectClass::BUS);
+  EXPECT_NEAR(o.twist.linear.x, 0, 1e-9);  // forward at yaw 90 deg is +y in the header frame
+  EXPECT_NEAR(o.twist.linear.y, 5, 1e-9);
+  EXPECT_DOUBLE_EQ(o.dimensions.x, 12);
+  EXPECT_EQ(uuids.at(o.id), a.object_id);
+
+  // Predictions of that object and of one without a UUID.
+  gohome::PredictionArray preds;
+  preds.header = in.header;
+  for (int64_t id : {o.id, int64_t{99}}) {
+    gohome::ObjectPrediction p;
+    p.id = id;
+    p.classification = gohome_ros::to_msg_class(gohome::AgentClass::Bus);
+    p.trajectories.resize(2);
+    for (size_t k = 0; k < 2; ++k) {
+      p.trajectories[k].probability = k == 0 ? 0.7 : 0.3;
+      p.trajectories[k].poses.resize(3);
+      for (size_t i = 0; i < 3; ++i) p.trajectories[k].poses[i].pose.position.y = static_cast<double>(i + k);
+    }
+    preds.objects.push_back(p);
+  }
+  std::unordered_map<int64_t, gohome::TrackedObject> objects{{o.id, o}};
+  const auto out = gohome_ros::to_autoware(preds, 0.1, objects, uuids);
+  ASSERT_EQ(out.objects.size(), 2u);
+  EXPECT_EQ(out.header.frame_id, "map");
+  const auto& p0 = out.objects[0];
+  EXPECT_EQ(p0.object_id, a.object_id);  // the UUID that came in goes out
+  ASSERT_EQ(p0.classification.size(), 1u);
+  EXPECT_EQ(p0.classification[0].label, gohome::AutowareObjectClassification::BUS);
+  EXPECT_NEAR(p0.kinematics.initial_twist_with_covariance.twist.linear.x, 5, 1e-9);  // object frame again
+  EXPECT_NEAR(p0.kinematics.initial_twist_with_covariance.twist.linear.y, 0, 1e-9);
+  EXPECT_DOUBLE_EQ(p0.kinematics.initial_pose_with_covariance.pose.position.x, 3);
+  EXPECT_DOUBLE_EQ(p0.shape.dimensions.y, 2.5);
+  ASSERT_EQ(p0.kinematics.predicted_paths.size(), 2u);
+  EXPECT_FLOAT_EQ(p0.kinematics.predicted_paths[1].confidence, 0.3f);
+  EXPECT_NEAR(p0.kinematics.predicted_paths[0].time_step.toSec(), 0.1, 1e-9);
+  ASSERT_EQ(p0.kinematics.predicted_paths[1].path.size(), 3u);
+  EXPECT_DOUBLE_EQ(p0.kinematics.predicted_paths[1].path[2].position.y, 3.0);
+  EXPECT_EQ(gohome_ros::object_id_from_uuid(out.objects[1].object_id), 99);
 }

@@ -15,7 +15,7 @@ import rostest
 
 HERE = os.path.dirname(os.path.realpath(__file__))
 sys.path.insert(0, HERE)
-from rostest_util import PredictorInputs, Recorder, RosoutCollector, obj, straight_road_map, tracks, wait_connections  # noqa: E402
+from rostest_util import class_name, PredictorInputs, Recorder, RosoutCollector, obj, straight_road_map, tracks, wait_connections  # noqa: E402
 
 from gohome.msg import PredictionArray  # noqa: E402
 
@@ -44,7 +44,7 @@ class LcmSubscriber(unittest.TestCase):
         try:
             self.assertTrue(listening.wait(20.0), f"the subscriber never said it listens: {err_lines}")
             log = RosoutCollector()
-            preds = Recorder("/predictions", PredictionArray)
+            preds = Recorder("/gohome/predictions", PredictionArray)
             inputs = PredictorInputs()
             map_pub, tracks_pub = inputs.map_pub, inputs.tracks_pub
             self.assertTrue(wait_connections(tracks_pub), "the predictor never subscribed /tracks")
@@ -89,7 +89,7 @@ class LcmSubscriber(unittest.TestCase):
             self.assertEqual([int(o[1]) for o in p["objects"]], [o.id for o in m.objects])
             for po, ro in zip(p["objects"], m.objects):
                 what = f"seq {m.header.seq} object {ro.id}"
-                self.assertEqual(po[2], ro.classification, what)
+                self.assertEqual(po[2], class_name(ro.classification.value), what)
                 self.assertEqual(int(po[3]), len(ro.trajectories), what)
                 self.assertEqual(po[4].startswith("fallback"), ro.fallback, what)
                 if ro.fallback:

@@ -20,9 +20,9 @@ from gohome.msg import PredictionArray  # noqa: E402
 class NodeletAndNode(unittest.TestCase):
     def test_both_publish_the_same(self):
         K, dt = rospy.get_param("~num_modes"), rospy.get_param("~dt")
-        rec = {ns: Recorder(f"/{ns}/predictions", PredictionArray) for ns in ("nodelet", "node")}
-        markers = Recorder("/nodelet/predictions/markers", MarkerArray)
-        ms = Recorder("/node/predictions/processing_time", Float64)
+        rec = {ns: Recorder(f"/{ns}/gohome/predictions", PredictionArray) for ns in ("nodelet", "node")}
+        markers = Recorder("/nodelet/gohome/predictions/markers", MarkerArray)
+        ms = Recorder("/node/gohome/predictions/processing_time", Float64)
         inputs = PredictorInputs((3.0, 0.0, 0.0))
         map_pub, tracks_pub = inputs.map_pub, inputs.tracks_pub
         self.assertTrue(wait_connections(tracks_pub, 2), "both predictors should subscribe /tracks")

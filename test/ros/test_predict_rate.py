@@ -49,7 +49,7 @@ class PredictRate(unittest.TestCase):
         self.speedup = rospy.get_param("~speedup")
         self.log = RosoutCollector()
         self.processed = LogCounter(f"object {MARKER} has a non-finite position")
-        self.preds = Recorder("/predictions", PredictionArray)
+        self.preds = Recorder("/gohome/predictions", PredictionArray)
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10)
         self.inputs = PredictorInputs()
         self.map_pub, self.tracks_pub = self.inputs.map_pub, self.inputs.tracks_pub

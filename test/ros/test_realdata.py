@@ -98,7 +98,7 @@ class RealData(unittest.TestCase):
             for i in np.flatnonzero(tr.valid):
                 cls.gt[(int(tr.id), cls.step(tr.t[i]))] = (tr.xy[i].astype(float), float(tr.yaw[i]),
                                                           float(np.linalg.norm(tr.vxy[i])))
-        cls.rec = Recorder("/network/predictions", PredictionArray)
+        cls.rec = Recorder("/network/gohome/predictions", PredictionArray)
         connect_then_ack({"network": cls.rec})   # the player waits on our acknowledgements
         cls.finished = wait_player_finished(PLAYER, 200.0)
         end = time.time() + 20   # our subscription may lag the player's by a few messages

@@ -86,7 +86,7 @@ class Regression(unittest.TestCase):
         cls.cfg = {ns: model_config(w) for ns, w in cls.weights.items()}
         cls.classes = predicted_classes("/network/predictor")
         cls.log = RosoutCollector()
-        cls.rec = {ns: Recorder(f"/{ns}/predictions", PredictionArray) for ns in ("network", "physics")}
+        cls.rec = {ns: Recorder(f"/{ns}/gohome/predictions", PredictionArray) for ns in ("network", "physics")}
         # The player's lockstep waits on our acknowledgements (regression.test).
         connect_then_ack(cls.rec)
         # The player says when it is done (~finished); its lockstep waited for both predictors.

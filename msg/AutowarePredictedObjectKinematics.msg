@@ -1,0 +1,5 @@
+# Autoware's PredictedObjectKinematics (autoware_auto_perception_msgs), field for field.
+geometry_msgs/PoseWithCovariance initial_pose_with_covariance
+geometry_msgs/TwistWithCovariance initial_twist_with_covariance
+geometry_msgs/AccelWithCovariance initial_acceleration_with_covariance
+AutowarePredictedPath[] predicted_paths

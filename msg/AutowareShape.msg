@@ -1,0 +1,7 @@
+# Autoware's Shape (autoware_auto_perception_msgs), field for field.
+uint8 BOUNDING_BOX=0
+uint8 CYLINDER=1
+uint8 POLYGON=2
+uint8 type
+geometry_msgs/Polygon footprint
+geometry_msgs/Vector3 dimensions   # x = length, y = width, z = height (m)
