@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Builds everything: the catkin workspace .ws/ (core, tests, bindings, ROS parts) and the editable
-# install of training/ into .venv.
+# Builds everything: the catkin workspace .ws/ (core, tests, ROS parts) and the editable install
+# of training/ into .venv (which builds the bindings, gohome_training._core).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -16,10 +16,11 @@ catkin_make -C "$ws" --use-ninja -j"$jobs" \
   "$@" > "$ws/build.log" 2>&1 || { tail -60 "$ws/build.log"; echo "[build] failed, full log: $ws/build.log"; exit 1; }
 echo "[build] ok (log: $ws/build.log)"
 if [ -x .venv/bin/pip ] && [ -f training/pyproject.toml ]; then
-  # Reinstalled when pyproject.toml changes (new entry points), not only when missing.
-  stamp=.venv/.gohome-training-pyproject
-  if ! .venv/bin/python -c "import gohome_training" 2>/dev/null || ! cmp -s training/pyproject.toml "$stamp"; then
-    .venv/bin/pip install -q --no-deps --no-build-isolation -e training
-    cp training/pyproject.toml "$stamp"
-  fi
+  # The training package, editable, with its extension _core built by scikit-build-core under
+  # training/build/ (incremental: a few seconds when nothing changed). Every call, so that a
+  # change of the core or the bindings reaches Python.
+  rm -f training/gohome_training/_core*.so   # left in the source tree by builds before this one
+  .venv/bin/pip install -q --no-deps --no-build-isolation -e training > "$ws/pip-training.log" 2>&1 \
+    || { tail -40 "$ws/pip-training.log"; echo "[build] pip install -e training failed, log: $ws/pip-training.log"; exit 1; }
+  echo "[build] training package ok (log: $ws/pip-training.log)"
 fi

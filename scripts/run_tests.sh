@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs every test suite: ctest over the catkin build (gtest executables and rostests), pytest,
-# the install space on its own (test/install_space.sh), and the core gtests again under
-# ASan+UBSan (scripts/sanitize.sh).
+# the install space on its own (test/install_space.sh), the Python package installed by pip into a
+# fresh venv (test/pip_package.sh), and the core gtests again under ASan+UBSan (scripts/sanitize.sh).
 # Fails if any suite fails or if a suite ran no test.
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -29,6 +29,9 @@ fi
 
 echo "=== install space (catkin_make install, used without the source tree) ==="
 "$root/test/install_space.sh" || status=1
+
+echo "=== pip install ./training into a fresh venv ==="
+"$root/test/pip_package.sh" || status=1
 
 echo "=== sanitizers (core gtests and a predictor run under ASan+UBSan) ==="
 "$root/scripts/sanitize.sh" || status=1

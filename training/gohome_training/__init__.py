@@ -10,5 +10,5 @@ try:
 except ImportError as e:  # say how to get it instead of a bare "No module named"
     raise ImportError(
         f"gohome_training needs its C++ extension gohome_training._core, which did not load ({e}). "
-        "Build it with `make build` in the repository (it writes training/gohome_training/_core*.so), "
-        "then import again.") from e
+        "It is built with the package: `pip install ./training` (or `make build` in the repository, "
+        "whose editable install builds it under training/build/), then import again.") from e

@@ -26,10 +26,10 @@ import numpy as np
 
 from .datasets import FORMATS, DatasetError, WindowSpec, load, scenario_samples
 from .datasets.scene import Sample, Scenario
+from .resources import default_weights
 
 HEADER = ["dataset", "sample_id", "track_id", "mode", "probability", "step", "x", "y"]
-REPO_ROOT = Path(__file__).resolve().parents[2]
-DEFAULT_WEIGHTS = REPO_ROOT / "models" / "gohome_interaction.safetensors"
+DEFAULT_WEIGHTS = default_weights()
 BACKENDS = ("cpp", "torch", "cv", "lane")
 
 
@@ -251,7 +251,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="gohome-predict", description=__doc__.split("\n")[0])
     add_input_args(ap)
     ap.add_argument("--weights", action="append", metavar="FILE",
-                    help=f"safetensors weights, repeat to ensemble (default {DEFAULT_WEIGHTS.relative_to(REPO_ROOT)})")
+                    help=f"safetensors weights, repeat to ensemble (default: the bundled {DEFAULT_WEIGHTS})")
     ap.add_argument("--ensemble-weights", nargs="+", type=float, metavar="W")
     ap.add_argument("--backend", default="cpp", choices=BACKENDS)
     ap.add_argument("--future-steps", type=int, default=30,

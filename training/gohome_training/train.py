@@ -40,10 +40,11 @@ from torch import nn
 from .featurizer import model_config
 from .data import SampleDataset, collate, enumerate_samples, load_source
 from .losses import GohomeLoss
+from .resources import config_dir
 from .modules.gohome import GOHOME, model_end_points, nearest_end_distance
 
 EXIT_BUDGET_SPENT = 75  # train.budget_minutes ran out: checkpoint written, run the command again
-DEFAULT_CONFIG = Path(__file__).resolve().parents[1] / "configs" / "default.yaml"
+DEFAULT_CONFIG = config_dir() / "default.yaml"
 
 
 # ---- config ----------------------------------------------------------------------------------
