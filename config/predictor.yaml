@@ -58,6 +58,7 @@ tracks_topic: gohome/tracks                     # gohome/TrackedObjectArray (inp
                                                 # or gohome/AutowareTrackedObjects (autoware)
 predictions_topic: gohome/predictions           # gohome/PredictionArray
 markers_topic: gohome/predictions/markers       # visualization_msgs/MarkerArray (RViz)
+map_markers_topic: gohome/map/markers           # the map's lanes for RViz, latched (with publish_markers)
 heatmap_topic: gohome/predictions/heatmap       # nav_msgs/OccupancyGrid, when publish_heatmap
 processing_time_topic: gohome/predictions/processing_time  # std_msgs/Float64, ms per prediction cycle
 # What the tracks topic carries: gohome (gohome/TrackedObjectArray) or autoware

@@ -2,8 +2,22 @@
 # `make demo`: generate a synthetic scenario, play it through map_loader, scenario_player and the
 # predictor nodelet in sim time, print ADE/FDE per object and write a PNG. Needs only the build
 # (no ../shared). Run with scripts/env.sh sourced. Output: out/demo/.
+#   scripts/demo.sh [--rviz] [--rate R]
+# --rviz also starts RViz with rviz/gohome.rviz (needs the rviz package and a display);
+# --rate R plays the scenario at R times real time (default 2).
 set -euo pipefail
 root="${GOHOME_ROOT:-$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)}"
+rviz=false rate=2.0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --rviz) rviz=true; shift ;;
+    --rate) [ $# -ge 2 ] || { echo "demo.sh: --rate needs a value" >&2; exit 2; }
+            [[ "$2" =~ ^[0-9]+([.][0-9]+)?$ ]] || { echo "demo.sh: --rate $2 is not a number" >&2; exit 2; }
+            rate="$2"; shift 2 ;;
+    -h|--help) sed -n '2,7p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    *) echo "demo.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
+  esac
+done
 ws="$root/${GOHOME_WS:-.ws}"
 bin="$ws/devel/lib/gohome"
 out="$root/out/demo"
@@ -39,7 +53,7 @@ rm -f "$out/gohome_demo.png"
 set +e
 timeout 300 roslaunch -p "$port" gohome demo.launch \
   map_file:="$out/demo.osm" tracks_file:="$out/demo_tracks.csv" model_path:="$weights" \
-  output_png:="$out/gohome_demo.png" weights_note:="$note" > "$log" 2>&1
+  output_png:="$out/gohome_demo.png" weights_note:="$note" rviz:="$rviz" rate:="$rate" > "$log" 2>&1
 rc=$?
 set -e
 # The evaluator's report: the table and the summary lines.

@@ -62,6 +62,10 @@ void to_msg(const std::vector<gohome::Prediction>& preds, double dt, const ros::
 // predictor stops.
 visualization_msgs::MarkerArray to_markers(const gohome::PredictionArray& preds, double lifetime);
 
+// RViz: the lanes of a map, as one LINE_LIST (ns "gohome/map", id 0, never expiring) in the map's
+// frame: bounds grey, centerlines (where the message has them) lighter.
+visualization_msgs::MarkerArray to_map_markers(const gohome::LaneletMap& map);
+
 // The heatmap of one target as an occupancy grid in the map frame (0..100, scaled to its max).
 nav_msgs::OccupancyGrid to_occupancy_grid(const gohome::Heatmap& heatmap, const gohome::Pose2& frame,
                                           const std_msgs::Header& header);

@@ -111,7 +111,7 @@ class PredictorNodelet : public nodelet::Nodelet {
   std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
 
   ros::Subscriber map_sub_, tracks_sub_;
-  ros::Publisher predictions_pub_, markers_pub_, heatmap_pub_, time_pub_, autoware_pub_;
+  ros::Publisher predictions_pub_, markers_pub_, map_markers_pub_, heatmap_pub_, time_pub_, autoware_pub_;
   ros::Timer timer_, diagnostics_timer_;
 };
 

@@ -285,6 +285,42 @@ visualization_msgs::MarkerArray to_markers(const gohome::PredictionArray& preds,
   return arr;
 }
 
+visualization_msgs::MarkerArray to_map_markers(const gohome::LaneletMap& map) {
+  visualization_msgs::Marker bounds, centers;
+  for (auto* m : {&bounds, &centers}) {
+    m->header = map.header;
+    m->ns = "gohome/map";
+    m->type = visualization_msgs::Marker::LINE_LIST;
+    m->action = visualization_msgs::Marker::ADD;
+    m->pose.orientation.w = 1;
+    m->color.a = 1.0f;
+  }
+  bounds.id = 0;
+  bounds.scale.x = 0.15;
+  bounds.color.r = bounds.color.g = bounds.color.b = 0.55f;
+  centers.id = 1;
+  centers.scale.x = 0.08;
+  centers.color.r = centers.color.g = centers.color.b = 0.8f;
+  auto add = [](visualization_msgs::Marker& m, const std::vector<geometry_msgs::Point>& line) {
+    for (size_t i = 1; i < line.size(); ++i) {
+      geometry_msgs::Point a = line[i - 1], b = line[i];
+      if (!finite(a.x) || !finite(a.y) || !finite(b.x) || !finite(b.y)) continue;  // RViz refuses NaN
+      a.z = b.z = 0;
+      m.points.push_back(a);
+      m.points.push_back(b);
+    }
+  };
+  for (const auto& l : map.lanelets) {
+    add(bounds, l.left_bound);
+    add(bounds, l.right_bound);
+    add(centers, l.centerline);
+  }
+  visualization_msgs::MarkerArray arr;
+  for (auto* m : {&bounds, &centers})
+    if (!m->points.empty()) arr.markers.push_back(*m);
+  return arr;
+}
+
 nav_msgs::OccupancyGrid to_occupancy_grid(const gohome::Heatmap& heatmap, const gohome::Pose2& frame,
                                           const std_msgs::Header& header) {
   const auto& g = heatmap.geometry;

@@ -104,6 +104,7 @@ void PredictorNodelet::onInit() {
     const auto tracks_topic = require<std::string>(pnh, "tracks_topic");
     const auto predictions_topic = require<std::string>(pnh, "predictions_topic");
     const auto markers_topic = require<std::string>(pnh, "markers_topic");
+    const auto map_markers_topic = require<std::string>(pnh, "map_markers_topic");
     const auto heatmap_topic = require<std::string>(pnh, "heatmap_topic");
     const auto time_topic = require<std::string>(pnh, "processing_time_topic");
     if (model_paths.empty()) throw std::runtime_error("parameter ~model_paths is empty");
@@ -134,8 +135,10 @@ void PredictorNodelet::onInit() {
     tf_retry_timer_ = nh.createWallTimer(ros::WallDuration(kTfRetryPeriod), &PredictorNodelet::on_tf_retry,
                                          this, /*oneshot=*/false, /*autostart=*/false);
     predictions_pub_ = nh.advertise<gohome::PredictionArray>(predictions_topic, 10);
-    if (publish_markers_)
+    if (publish_markers_) {
       markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>(markers_topic, 10);
+      map_markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>(map_markers_topic, 1, /*latch=*/true);
+    }
     if (publish_heatmap_) heatmap_pub_ = nh.advertise<nav_msgs::OccupancyGrid>(heatmap_topic, 2);
     time_pub_ = nh.advertise<std_msgs::Float64>(time_topic, 10);
     if (autoware_output_) autoware_pub_ = nh.advertise<gohome::AutowarePredictedObjects>(autoware_topic, 10);
@@ -217,6 +220,7 @@ void PredictorNodelet::on_map(const gohome::LaneletMap::ConstPtr& msg) {
                  frame.c_str());
   }
   map_pieces_ = predictor_->graph().pieces().size();
+  if (publish_markers_) map_markers_pub_.publish(to_map_markers(*msg));
   if (predictor_->graph().empty())
     NODELET_WARN("map '%s' has no usable lanelets (%zu given): every prediction is the physics "
                  "fallback, flagged as such", msg->source.c_str(), msg->lanelets.size());

@@ -343,3 +343,23 @@ TEST(Conversions, AutowareTracksInAndPredictionsOut) {
   EXPECT_DOUBLE_EQ(p0.kinematics.predicted_paths[1].path[2].position.y, 3.0);
   EXPECT_EQ(gohome_ros::object_id_from_uuid(out.objects[1].object_id), 99);
 }
+
+TEST(Conversions, MapMarkersDrawBoundsAndCenterlinesAndSkipNaN) {
+  gohome::LaneletMap m;
+  m.header.frame_id = "map";
+  m.lanelets.resize(1);
+  auto pt = [](double x, double y) { geometry_msgs::Point p; p.x = x; p.y = y; p.z = 5; return p; };
+  m.lanelets[0].left_bound = {pt(0, 1), pt(10, 1), pt(20, 1)};
+  m.lanelets[0].right_bound = {pt(0, -1), pt(20, -1)};
+  m.lanelets[0].centerline = {pt(0, 0), pt(10, 0), pt(std::nan(""), 0), pt(30, 0)};
+  const auto arr = gohome_ros::to_map_markers(m);
+  ASSERT_EQ(arr.markers.size(), 2u);
+  const auto& bounds = arr.markers[0];
+  EXPECT_EQ(bounds.header.frame_id, "map");
+  EXPECT_EQ(bounds.type, visualization_msgs::Marker::LINE_LIST);
+  EXPECT_EQ(bounds.points.size(), 6u);  // 2 + 1 segments, two points each
+  EXPECT_DOUBLE_EQ(bounds.points[0].z, 0.0);
+  EXPECT_EQ(bounds.lifetime, ros::Duration(0));
+  EXPECT_EQ(arr.markers[1].points.size(), 2u);  // the segments touching the NaN point are left out
+  EXPECT_NE(bounds.id, arr.markers[1].id);
+}
