@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Dict, List, Sequence
 
@@ -315,7 +316,7 @@ def location_table(by_backend: Dict[str, Dict[str, tuple]], locations: Sequence[
     return "\n".join(out)
 
 
-def main() -> int:
+def parse_args():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--models", nargs="+", type=Path, default=[ROOT / "models" / "gohome_interaction.safetensors"])
     ap.add_argument("--previous", type=Path, default=ROOT / "models" / "previous" / "gohome_interaction_ep0.safetensors",
@@ -334,14 +335,12 @@ def main() -> int:
     missing = [m for m in args.models if not m.exists()]
     if missing:
         ap.error(f"no such model: {', '.join(map(str, missing))}")
+    return args
 
-    t0 = time.time()
-    probe = CppBackend([args.models[0]], [])
-    cfg = probe.predictor.config
-    spec = WindowSpec(hist_steps=int(cfg.hist_steps), future_steps=int(cfg.future_steps), stride=args.stride)
-    classes = list(cfg.classes)
-    future = int(cfg.future_steps)
 
+def make_backends(args, future: int) -> List[tuple]:
+    """(row name, factory) of every backend of the tables: the models, their ensemble, the
+    previous model and the two baselines."""
     backends = [(f"GOHOME `{m.name}`", lambda m=m: CppBackend([m], [])) for m in args.models]
     if len(args.models) > 1:
         backends.append((f"ensemble of {len(args.models)}", lambda: CppBackend(args.models, [1.0] * len(args.models))))
@@ -349,69 +348,147 @@ def main() -> int:
         backends.append((f"previous model `{args.previous.name}`", lambda: CppBackend([args.previous], [])))
     backends += [("constant velocity", lambda: BaselineBackend("cv", future)),
                  ("lane following", lambda: BaselineBackend("lane", future))]
+    return backends
 
-    # Per INTERACTION location, its validation files.
-    root = data_root()
-    val_files = interaction_files(root, "val", args.locations)
-    locations = sorted({f.path.parent.name for f in val_files})
-    only = f",locations={'+'.join(locations)}"
+
+def interaction_results(backends, locations, spec: WindowSpec, classes, stride: int, t0: float) -> Dict:
+    """{backend: {location or POOLED: (interaction metrics, vehicles)}} on the validation files."""
     by_backend: Dict[str, Dict[str, tuple]] = {name: {} for name, _ in backends}
     for loc in locations:
         scenarios = load_split("val", parts=("interaction",), locations=[loc])
         for name, make in backends:
             preds = predict_all(make(), scenarios, spec, classes)
-            by_backend[name][loc] = (evaluate(preds, scenarios, [1, 6], args.stride), vehicles_of(preds))
+            by_backend[name][loc] = (evaluate(preds, scenarios, [1, 6], stride), vehicles_of(preds))
         print(f"{loc} done ({time.time() - t0:.0f} s)", flush=True)
     for name in by_backend:
         results = [by_backend[name][loc][0] for loc in locations]
         by_backend[name] = {loc: (by_backend[name][loc][0]["datasets"]["interaction"], by_backend[name][loc][1])
                             for loc in locations}
         by_backend[name][POOLED] = (pooled(results), sum(by_backend[name][loc][1] for loc in locations))
+    return by_backend
 
-    # CommonRoad validation files, and the old EP0 validation scene (the last 36 s of the EP0
-    # sample, every 1 s, as in the earlier results), with the torch backend as well.
-    rows_cr, rows_ep0 = [], []
+
+def commonroad_and_ep0_rows(backends, args, spec: WindowSpec, classes, root: Path):
+    """Rows of the CommonRoad validation files, and of the old EP0 validation scene (the last 36 s
+    of the EP0 sample, every 1 s, as in the earlier results) with the torch backend as well."""
+    future = spec.future_steps
     cr = load_split("val", parts=("commonroad",))
     cr_spec = WindowSpec(hist_steps=spec.hist_steps, future_steps=future, stride=args.stride)
-    for name, make in backends:
-        rows_cr.append((name, evaluate(predict_all(make(), cr, cr_spec, classes), cr, [1, 6], args.stride)))
+    rows_cr = [(name, evaluate(predict_all(make(), cr, cr_spec, classes), cr, [1, 6], args.stride))
+               for name, make in backends]
     ep0 = load_ep0_validation(root)
     ep0_spec = WindowSpec(hist_steps=spec.hist_steps, future_steps=future, stride=10)
     ep0_backends = list(backends)
     if not args.no_torch:
         ep0_backends.insert(1, (f"GOHOME torch `{args.models[0].name}`", lambda: TorchBackend([args.models[0]], [])))
-    for name, make in ep0_backends:
-        rows_ep0.append((name, evaluate(predict_all(make(), ep0, ep0_spec, classes), ep0, [1, 6], 10)))
-    print(f"CommonRoad and EP0 done ({time.time() - t0:.0f} s)", flush=True)
+    rows_ep0 = [(name, evaluate(predict_all(make(), ep0, ep0_spec, classes), ep0, [1, 6], 10))
+                for name, make in ep0_backends]
+    return rows_cr, rows_ep0
 
-    # A city no training data comes from (Argoverse 2, Austin): the scenarios with a future.
-    av2_dirs = sorted(p for p in (root / "av2").glob("*") if p.is_dir())
-    av2_rows, av2_parts, av2_count, av2_lane_distance = [], [], 0, {}
-    av2_spec = WindowSpec(hist_steps=spec.hist_steps, future_steps=future, stride=10)
-    if av2_dirs:
-        from gohome_training import _core
-        from gohome_training.datasets.registry import load
-        from dataclasses import replace
-        parked_speed = _core.PredictOptions().parked_speed  # the rule the C++ rows below run with
-        av2, _ = load("av2", av2_dirs)
-        # Every vehicle with a full history and future, not only AV2's focal and scored tracks.
-        av2 = [replace(sc, target_ids=[]) for sc in av2]
-        motion, lane_distance = classify_by_motion(av2, av2_spec, classes, cfg, parked_speed)
-        for key, part in motion.items():
-            av2_lane_distance.setdefault(part, []).append(lane_distance[key])
-        for name, make in backends:
-            preds = predict_all(make(), av2, av2_spec, classes)
-            av2_count = max(av2_count, len(preds))
-            if preds:
-                av2_rows.append((name, evaluate(preds, av2, [1, 6], 10)))
-                for part in ("moving", "stationary"):
-                    sub = {k: v for k, v in preds.items() if motion.get(k) == part}
-                    if sub:
-                        av2_parts.append((f"{name}, {part}", evaluate(sub, av2, [1, 6], 10)))
+
+@dataclass
+class Av2Results:
+    dirs: List[Path]
+    rows: List[tuple] = field(default_factory=list)
+    parts: List[tuple] = field(default_factory=list)  # the rows split into moving and stationary
+    count: int = 0
+    lane_distance: Dict[str, list] = field(default_factory=dict)
+    parked_speed: float = 0.0
+
+
+def av2_results(backends, root: Path, spec: WindowSpec, classes, cfg) -> Av2Results:
+    """A city no training data comes from (Argoverse 2, Austin): the scenarios with a future."""
+    out = Av2Results(dirs=sorted(p for p in (root / "av2").glob("*") if p.is_dir()))
+    if not out.dirs:
+        return out
+    from gohome_training import _core
+    from gohome_training.datasets.registry import load
+    av2_spec = WindowSpec(hist_steps=spec.hist_steps, future_steps=spec.future_steps, stride=10)
+    out.parked_speed = _core.PredictOptions().parked_speed  # the rule the C++ rows below run with
+    av2, _ = load("av2", out.dirs)
+    # Every vehicle with a full history and future, not only AV2's focal and scored tracks.
+    av2 = [replace(sc, target_ids=[]) for sc in av2]
+    motion, lane_distance = classify_by_motion(av2, av2_spec, classes, cfg, out.parked_speed)
+    for key, part in motion.items():
+        out.lane_distance.setdefault(part, []).append(lane_distance[key])
+    for name, make in backends:
+        preds = predict_all(make(), av2, av2_spec, classes)
+        out.count = max(out.count, len(preds))
+        if preds:
+            out.rows.append((name, evaluate(preds, av2, [1, 6], 10)))
+            for part in ("moving", "stationary"):
+                sub = {k: v for k, v in preds.items() if motion.get(k) == part}
+                if sub:
+                    out.parts.append((f"{name}, {part}", evaluate(sub, av2, [1, 6], 10)))
+    return out
+
+
+def error_text(sources: List[dict], args, cfg, k: int) -> List[str]:
+    tr, va = sources
+    return [f"## Where the error comes from (INTERACTION, `{args.models[0].name}`, torch)", "",
+            f"{args.windows} windows, evenly spaced, of the training files and of the validation "
+            f"files, at the model's own settings (top_k {int(cfg.top_k)}, radius "
+            f"{float(cfg.sampler_radius):g} m, {int(cfg.sampler_mean_shift_steps)} mean-shift steps). "
+            f"Misses: end-point error above {MISS_THRESHOLD:g} m. The training target is the Gaussian "
+            "of the focal loss (docs/architecture.md, Training). The 95 % intervals resample whole "
+            "vehicles (2000 bootstrap draws).", "",
+            error_table(sources, k), "",
+            f"- Training against validation files: minFDE{k} {tr['minFDE']:.2f} m against "
+            f"{va['minFDE']:.2f} m. " + (
+                "The model does no better on windows it was trained on: the gap to the target "
+                "is not overfitting." if tr["minFDE"] > 0.9 * va["minFDE"] else
+                f"The training windows are {100 * (1 - tr['minFDE'] / va['minFDE']):.0f} % better: "
+                "part of the error is overfitting."),
+            f"- Lane ranking: a lane holding the ground truth is in the top-k in "
+            f"{100 * va['recall']:.0f} % of the validation windows; forcing those lanes in gives "
+            f"{va['forced']:.3f} m (against {va['minFDE']:.3f} m).",
+            f"- Support, pixels and sampler: the ground truth lies in the heatmap's support in "
+            f"{100 * va['in_support']:.0f} % of the validation windows, and the sampler run on the "
+            f"training target itself gets {va['ideal']:.3f} m.",
+            f"- Spread: median {va['median']:.2f} m, the misses make {100 * va['share_over']:.0f} % "
+            f"of the sum, and on average {100 * va['mass']:.0f} % of the heatmap's mass lies "
+            f"within {MISS_THRESHOLD:g} m of the ground truth.", ""]
+
+
+def av2_text(av2: Av2Results) -> List[str]:
+    return ["## A city never seen in training: Argoverse 2 (zero-shot)", "",
+            f"The AV2 scenarios with a ground-truth future in `../shared/data/av2` "
+            f"({', '.join(p.name[:8] for p in av2.dirs)}; test-split scenarios without a future "
+            f"are skipped), {av2.count} targets: every vehicle with a full 1 s history and 3 s "
+            "future at the scenario's current time (4.9 s), scored on the model's horizon. Far too "
+            "few targets for a conclusion; it shows the model runs on a new map format and city.", "",
+            table(av2.rows), "",
+            f"The same targets split by their speed at the current time (stationary: below "
+            f"`parked_speed`, {av2.parked_speed:g} m/s). Distance from the target to the nearest "
+            "resampled lane point at the current time, median (min to max): " + "; ".join(
+                f"{part} {np.median(d):.2f} m ({np.min(d):.2f} to {np.max(d):.2f}, n={len(d)})"
+                for part, d in sorted(av2.lane_distance.items())) + ". "
+            "The C++ Predictor gives a stationary target beyond the lane rasters' reach the physics "
+            "fallback, which keeps it in place (`config/predictor.yaml`, `PredictOptions`).", "",
+            table(av2.parts), ""]
+
+
+def main() -> int:
+    args = parse_args()
+    t0 = time.time()
+    probe = CppBackend([args.models[0]], [])
+    cfg = probe.predictor.config
+    spec = WindowSpec(hist_steps=int(cfg.hist_steps), future_steps=int(cfg.future_steps), stride=args.stride)
+    classes = list(cfg.classes)
+    backends = make_backends(args, int(cfg.future_steps))
+
+    root = data_root()
+    val_files = interaction_files(root, "val", args.locations)
+    locations = sorted({f.path.parent.name for f in val_files})
+    by_backend = interaction_results(backends, locations, spec, classes, args.stride, t0)
+    rows_cr, rows_ep0 = commonroad_and_ep0_rows(backends, args, spec, classes, root)
+    print(f"CommonRoad and EP0 done ({time.time() - t0:.0f} s)", flush=True)
+    av2 = av2_results(backends, root, spec, classes, cfg)
 
     from gohome_training.feature_cache import cached_split
     from gohome_training.export import load_weights
     mcfg = load_weights(str(args.models[0])).cfg
+    only = f",locations={'+'.join(locations)}"
     sources = error_sources(args.models[0], {
         "training files": cached_split("splits:train,parts=interaction" + only, mcfg),
         "validation files": cached_split("splits:val,parts=interaction" + only, mcfg)}, args.windows)
@@ -456,46 +533,9 @@ def main() -> int:
         "",
     ]
     if len(sources) == 2:
-        tr, va = sources
-        text += [f"## Where the error comes from (INTERACTION, `{args.models[0].name}`, torch)", "",
-                 f"{args.windows} windows, evenly spaced, of the training files and of the validation "
-                 f"files, at the model's own settings (top_k {int(cfg.top_k)}, radius "
-                 f"{float(cfg.sampler_radius):g} m, {int(cfg.sampler_mean_shift_steps)} mean-shift steps). "
-                 f"Misses: end-point error above {MISS_THRESHOLD:g} m. The training target is the Gaussian "
-                 "of the focal loss (docs/architecture.md, Training). The 95 % intervals resample whole "
-                 "vehicles (2000 bootstrap draws).", "",
-                 error_table(sources, k), "",
-                 f"- Training against validation files: minFDE{k} {tr['minFDE']:.2f} m against "
-                 f"{va['minFDE']:.2f} m. " + (
-                     "The model does no better on windows it was trained on: the gap to the target "
-                     "is not overfitting." if tr["minFDE"] > 0.9 * va["minFDE"] else
-                     f"The training windows are {100 * (1 - tr['minFDE'] / va['minFDE']):.0f} % better: "
-                     "part of the error is overfitting."),
-                 f"- Lane ranking: a lane holding the ground truth is in the top-k in "
-                 f"{100 * va['recall']:.0f} % of the validation windows; forcing those lanes in gives "
-                 f"{va['forced']:.3f} m (against {va['minFDE']:.3f} m).",
-                 f"- Support, pixels and sampler: the ground truth lies in the heatmap's support in "
-                 f"{100 * va['in_support']:.0f} % of the validation windows, and the sampler run on the "
-                 f"training target itself gets {va['ideal']:.3f} m.",
-                 f"- Spread: median {va['median']:.2f} m, the misses make {100 * va['share_over']:.0f} % "
-                 f"of the sum, and on average {100 * va['mass']:.0f} % of the heatmap's mass lies "
-                 f"within {MISS_THRESHOLD:g} m of the ground truth.", ""]
-    if av2_rows:
-        text += ["## A city never seen in training: Argoverse 2 (zero-shot)", "",
-                 f"The AV2 scenarios with a ground-truth future in `../shared/data/av2` "
-                 f"({', '.join(p.name[:8] for p in av2_dirs)}; test-split scenarios without a future "
-                 f"are skipped), {av2_count} targets: every vehicle with a full 1 s history and 3 s "
-                 "future at the scenario's current time (4.9 s), scored on the model's horizon. Far too "
-                 "few targets for a conclusion; it shows the model runs on a new map format and city.", "",
-                 table(av2_rows), "",
-                 f"The same targets split by their speed at the current time (stationary: below "
-                 f"`parked_speed`, {parked_speed:g} m/s). Distance from the target to the nearest "
-                 "resampled lane point at the current time, median (min to max): " + "; ".join(
-                     f"{part} {np.median(d):.2f} m ({np.min(d):.2f} to {np.max(d):.2f}, n={len(d)})"
-                     for part, d in sorted(av2_lane_distance.items())) + ". "
-                 "The C++ Predictor gives a stationary target beyond the lane rasters' reach the physics "
-                 "fallback, which keeps it in place (`config/predictor.yaml`, `PredictOptions`).", "",
-                 table(av2_parts), ""]
+        text += error_text(sources, args, cfg, k)
+    if av2.rows:
+        text += av2_text(av2)
     if curves:
         text += ["## Learning curve", "",
                  "Training loss (mean over each epoch of 50000 windows) and validation minFDE6 (2000 "

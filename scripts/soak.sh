@@ -25,7 +25,7 @@ while [ $# -gt 0 ]; do
         --map-swap) swap="$2" ;; --out) out="$2" ;;
       esac
       shift 2 ;;
-    --calm) swap=1e9 gap=1e9 burst=1e9; shift ;;
+    --calm) swap=1.0e9 gap=1.0e9 burst=1.0e9; shift ;;
     -h|--help) usage; exit 0 ;;
     *) echo "soak.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
   esac

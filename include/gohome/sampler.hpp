@@ -41,7 +41,14 @@ class GreedySampler {
   struct Span {
     int dr, dc0, dc1;
   };
+  // Throws InputError for a heatmap whose geometry, values or support do not fit together.
+  static void check(const Heatmap& heatmap);
   void prepare(const HeatmapGeometry& g);
+  // The support's positive pixels become candidate slots with their first disk scores; returns
+  // how many.
+  int load_candidates(const Heatmap& heatmap);
+  // A pick at (row, col): its disk's mass is removed, and the candidates it touched are rescored.
+  void take_disk(int row, int col);
   double disk_score(int row, int col) const;
   // One mean-shift step of `e` on the heatmap's positive values; false when its disk is empty.
   bool mean_shift(const Heatmap& heatmap, EndPoint& e) const;

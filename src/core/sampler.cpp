@@ -113,8 +113,7 @@ double GreedySampler::prefix_disk_score(int row, int col) const {
   return sum;
 }
 
-int GreedySampler::sample(const Heatmap& heatmap, int k, std::vector<EndPoint>& out) {
-  out.clear();
+void GreedySampler::check(const Heatmap& heatmap) {
   const HeatmapGeometry& g = heatmap.geometry;
   if (g.rows <= 0 || g.cols <= 0 || !(g.resolution > 0))
     throw InputError("GreedySampler: heatmap geometry is empty or has resolution <= 0");
@@ -131,11 +130,11 @@ int GreedySampler::sample(const Heatmap& heatmap, int k, std::vector<EndPoint>& 
                        std::to_string(num_pixels) + ")");
     prev = p;
   }
-  if (k <= 0) return 0;
-  prepare(g);
-  if (out.capacity() < static_cast<size_t>(k)) out.reserve(k);
-  const int cols = g.cols;
+}
 
+int GreedySampler::load_candidates(const Heatmap& heatmap) {
+  const HeatmapGeometry& g = heatmap.geometry;
+  const int cols = g.cols;
   // Slots follow the ascending support, so the first best slot is the lowest flat index.
   int n = 0;
   for (int p : heatmap.support) {
@@ -168,6 +167,37 @@ int GreedySampler::sample(const Heatmap& heatmap, int k, std::vector<EndPoint>& 
     row_lo_[r] = cols;
     row_hi_[r] = -1;
   }
+  return n;
+}
+
+void GreedySampler::take_disk(int row, int col) {
+  const int rows = prepared_.rows, cols = prepared_.cols;
+  for (const Span& s : disk_) {
+    const int r = row + s.dr;
+    if (r < 0 || r >= rows) continue;
+    const int c0 = std::max(col + s.dc0, 0), c1 = std::min(col + s.dc1, cols - 1);
+    std::fill(&work_[static_cast<size_t>(r) * cols + c0], &work_[static_cast<size_t>(r) * cols + c1] + 1, 0.f);
+  }
+  // Only candidates within 2r share a pixel with the zeroed disk; recomputing their sums
+  // (rather than subtracting) keeps a fully zeroed disk at exactly 0.
+  for (const Span& s : disk2_) {
+    const int r = row + s.dr;
+    if (r < 0 || r >= rows) continue;
+    const int c0 = std::max(col + s.dc0, 0), c1 = std::min(col + s.dc1, cols - 1);
+    const int* slots = &slot_of_pixel_[static_cast<size_t>(r) * cols];
+    for (int cc = c0; cc <= c1; ++cc)
+      if (slots[cc] >= 0) score_[slots[cc]] = disk_score(r, cc);
+  }
+}
+
+int GreedySampler::sample(const Heatmap& heatmap, int k, std::vector<EndPoint>& out) {
+  out.clear();
+  check(heatmap);
+  if (k <= 0) return 0;
+  const HeatmapGeometry& g = heatmap.geometry;
+  prepare(g);
+  if (out.capacity() < static_cast<size_t>(k)) out.reserve(k);
+  const int n = load_candidates(heatmap);
 
   double total = 0;
   while (static_cast<int>(out.size()) < k) {
@@ -179,9 +209,7 @@ int GreedySampler::sample(const Heatmap& heatmap, int k, std::vector<EndPoint>& 
         best = s;
       }
     if (best < 0) break;  // no mass left
-
     const int pixel = cand_pixel_[best];
-    const int row = pixel / cols, col = pixel % cols;
     const Vec2 c = g.center(pixel);
     EndPoint e;
     e.x = c.x();
@@ -189,23 +217,7 @@ int GreedySampler::sample(const Heatmap& heatmap, int k, std::vector<EndPoint>& 
     e.mass = best_score;
     out.push_back(e);
     total += best_score;
-
-    for (const Span& s : disk_) {
-      const int r = row + s.dr;
-      if (r < 0 || r >= g.rows) continue;
-      const int c0 = std::max(col + s.dc0, 0), c1 = std::min(col + s.dc1, cols - 1);
-      std::fill(&work_[static_cast<size_t>(r) * cols + c0], &work_[static_cast<size_t>(r) * cols + c1] + 1, 0.f);
-    }
-    // Only candidates within 2r share a pixel with the zeroed disk; recomputing their sums
-    // (rather than subtracting) keeps a fully zeroed disk at exactly 0.
-    for (const Span& s : disk2_) {
-      const int r = row + s.dr;
-      if (r < 0 || r >= g.rows) continue;
-      const int c0 = std::max(col + s.dc0, 0), c1 = std::min(col + s.dc1, cols - 1);
-      const int* slots = &slot_of_pixel_[static_cast<size_t>(r) * cols];
-      for (int cc = c0; cc <= c1; ++cc)
-        if (slots[cc] >= 0) score_[slots[cc]] = disk_score(r, cc);
-    }
+    take_disk(pixel / g.cols, pixel % g.cols);
   }
   for (EndPoint& e : out) {
     e.probability = e.mass / total;
@@ -214,7 +226,7 @@ int GreedySampler::sample(const Heatmap& heatmap, int k, std::vector<EndPoint>& 
     for (int step = 0; step < mean_shift_steps_; ++step)
       if (!mean_shift(heatmap, e)) break;
   }
-  for (int s = 0; s < n; ++s) {
+  for (int s = 0; s < n; ++s) {  // the dense images back to zero / -1 for the next call
     work_[cand_pixel_[s]] = 0.f;
     slot_of_pixel_[cand_pixel_[s]] = -1;
   }
