@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Dict, List, Sequence
 
@@ -386,14 +386,14 @@ def commonroad_and_ep0_rows(backends, args, spec: WindowSpec, classes, root: Pat
     return rows_cr, rows_ep0
 
 
-@dataclass
 class Av2Results:
-    dirs: List[Path]
-    rows: List[tuple] = field(default_factory=list)
-    parts: List[tuple] = field(default_factory=list)  # the rows split into moving and stationary
-    count: int = 0
-    lane_distance: Dict[str, list] = field(default_factory=dict)
-    parked_speed: float = 0.0
+    def __init__(self, dirs: List[Path]):
+        self.dirs = dirs
+        self.rows: List[tuple] = []
+        self.parts: List[tuple] = []  # the rows split into moving and stationary
+        self.count = 0
+        self.lane_distance: Dict[str, list] = {}
+        self.parked_speed = 0.0
 
 
 def av2_results(backends, root: Path, spec: WindowSpec, classes, cfg) -> Av2Results:

@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "../byte_reader.hpp"
@@ -97,7 +98,11 @@ bool finite(const geometry_msgs::Pose& p) {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static Fixture fx;
   ByteReader in(data, size);
-  fx.predictor->set_map(gohome_ros::to_core(map_message(in)));
+  const gohome::LaneletMap map = map_message(in);
+  fx.predictor->set_map(gohome_ros::to_core(map));
+  for (const auto& m : gohome_ros::to_map_markers(map).markers)  // RViz refuses non-finite points
+    for (const auto& p : m.points)
+      if (!std::isfinite(p.x) || !std::isfinite(p.y)) std::abort();
   const gohome::ModelConfig& cfg = fx.predictor->config();
   gohome_ros::TrackHistory history(gohome::Featurizer::history_needed(cfg), 1.0);
   geometry_msgs::TransformStamped map_from_sensor;
@@ -114,8 +119,22 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (!(t >= 0 && t <= 1e9)) t = 100.0;  // a header stamp: ros::Time cannot hold other values
     history.begin(t);
     std::vector<int64_t> targets;
+    std::unordered_map<int64_t, gohome::TrackedObject> objects;
     for (int n = in.small(6); n > 0; --n) {
-      const gohome::TrackedObject obj = gohome_ros::transform_object(object(in, t), map_from_sensor);
+      gohome::TrackedObject raw = object(in, t);
+      if (in.flag()) {  // the same object through the Autoware input adapter
+        gohome::AutowareTrackedObjects aw;
+        aw.objects.resize(1);
+        aw.objects[0].object_id = gohome_ros::uuid_from_object_id(raw.id);
+        aw.objects[0].kinematics.pose_with_covariance.pose = raw.pose;
+        aw.objects[0].kinematics.twist_with_covariance.twist = raw.twist;
+        aw.objects[0].shape.dimensions = raw.dimensions;
+        std::unordered_map<int64_t, gohome_ros::Uuid> uuids;
+        const auto back = gohome_ros::from_autoware(aw, uuids);
+        if (back.objects.size() != 1 || back.objects[0].id != raw.id) std::abort();
+        raw = back.objects[0];
+      }
+      const gohome::TrackedObject obj = gohome_ros::transform_object(raw, map_from_sensor);
       gohome::AgentState state;
       if (auto fault = gohome_ros::to_core_state(obj, t, state)) {
         if (fault->cause.empty() || fault->message.find("object") == std::string::npos) std::abort();
@@ -123,6 +142,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       }
       history.add(obj.id, gohome::AgentClass::Vehicle, obj.dimensions.x, obj.dimensions.y, state);
       targets.push_back(obj.id);
+      objects[obj.id] = obj;
     }
     std::vector<gohome::Prediction> preds;
     try {
@@ -141,6 +161,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
           if (!finite(p.pose)) std::abort();
     gohome_ros::to_markers(out, 1.0);
     gohome_ros::to_lcm(out);
+    const auto aw = gohome_ros::to_autoware(out, cfg.dt, objects, {});
+    for (const auto& o : aw.objects)
+      for (const auto& path : o.kinematics.predicted_paths)
+        for (const auto& p : path.path)
+          if (!finite(p)) std::abort();
   }
   return 0;
 }
