@@ -9,7 +9,7 @@ ENV   := source $(ROOT)/scripts/env.sh
 help:
 	@echo "make setup  - install apt packages and .venv (idempotent)"
 	@echo "make build  - build the catkin workspace .ws/ and the Python bindings"
-	@echo "make test   - every test suite (gtest, rostest, pytest, sanitizers); fails if any fails or none ran"
+	@echo "make test   - every test suite (gtest, rostest, pytest, install space, pip package, sanitizers); fails if any fails or none ran"
 	@echo "make sanitize - the core gtests and a predictor run under ASan+UBSan (.build-sanitize/)"
 	@echo "make fuzz   - each libFuzzer harness for FUZZ_SECONDS (default 600; clang; .build-fuzz/)"
 	@echo "make demo   - run the demo on bundled defaults"
