@@ -5,7 +5,8 @@
 #   1. every installed piece is where a user looks for it (plugin, node, launch, config, rviz,
 #      models, core library + headers + CMake config, LCM headers and Python types, tools);
 #   2. the Python the nodes import (gohome_training, its extension, gohome.msg, gohome_lcm) comes
-#      from the prefix, not from the checkout;
+#      from the prefix, not from the checkout (the Python is a fresh venv that borrows .venv's
+#      wheels);
 #   3. a plain CMake project finds gohome_core, links gohome::core without ROS and predicts;
 #   4. `roslaunch gohome demo.launch` runs the demo to its report and PNG.
 # Called by scripts/run_tests.sh; `KEEP=1` keeps the temporary folder for a look.
@@ -31,9 +32,15 @@ grep -q 'test_predictor' "$ws/build/build.ninja" && fail "CATKIN_ENABLE_TESTING=
 rm -rf "$ws"   # the source tree and its build are gone from here on
 # (catkin builds libraries shared; a plain CMake build of the core gives libgohome_core.a.)
 
-# A shell that knows only the system, the install space and the Python wheels of .venv.
+# A shell that knows only the system, the install space and the Python wheels of .venv. Not .venv
+# itself: its editable install of gohome_training (make build) hooks the imports of that name,
+# ahead of any path. A fresh venv sees .venv's wheels through a .pth file instead, which loads
+# no hook.
+/usr/bin/python3 -m venv --system-site-packages "$tmp/pyenv"
+"$root/.venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])' \
+  > "$("$tmp/pyenv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/_gohome_wheels.pth"
 run() {
-  env -i HOME="$tmp" PATH="$root/.venv/bin:/usr/bin:/bin" ROS_HOSTNAME=localhost ROS_HOME="$tmp/ros" \
+  env -i HOME="$tmp" PATH="$tmp/pyenv/bin:/usr/bin:/bin" ROS_HOSTNAME=localhost ROS_HOME="$tmp/ros" \
     bash -c 'set +u; source "$1/setup.bash"; shift; "$@"' _ "$prefix" "$@"
 }
 
