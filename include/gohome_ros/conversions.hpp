@@ -46,6 +46,9 @@ std::optional<ObjectFault> to_core_state(const gohome::TrackedObject& obj, doubl
 
 // gohome/ObjectClass value -> core class; nullopt for a value that is none of its constants.
 std::optional<gohome::AgentClass> to_core_class(uint8_t value);
+// The same, with values outside the constants read as Unknown (for output, where the value was
+// already checked or only names the class).
+gohome::AgentClass to_core_class_or_unknown(uint8_t value);
 gohome::ObjectClass to_msg_class(gohome::AgentClass cls);
 
 // Core predictions -> message. Trajectory point i is stamped t_now + (i+1)*dt; its yaw is the

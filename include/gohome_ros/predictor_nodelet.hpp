@@ -35,7 +35,19 @@ class PredictorNodelet : public nodelet::Nodelet {
   ~PredictorNodelet() override;
 
  private:
+  // Topic names and the other settings that are only needed while the nodelet connects.
+  struct Topics {
+    std::string input_format, map, tracks, predictions, markers, map_markers, heatmap,
+        processing_time, autoware_predictions, lcm_url, lcm_channel;
+    bool lcm_enabled = false;
+    int queue_size = 1;
+  };
+  // Start-up in four steps; any bad parameter or model file stops the nodelet with the reason.
   void onInit() override;
+  Topics read_parameters(const ros::NodeHandle& pnh);
+  void load_models(const ros::NodeHandle& pnh);  // needs track_timeout_ (read_parameters)
+  void connect(ros::NodeHandle& nh, const Topics& topics);
+  void start_diagnostics(ros::NodeHandle& nh, ros::NodeHandle& pnh);
   void on_map(const gohome::LaneletMap::ConstPtr& msg);
   // Tracks wait here, without blocking the callback thread or holding mutex_, until the
   // map <- sensor transform at their stamp is known (then on_tracks) or tf_timeout passes

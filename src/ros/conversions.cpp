@@ -57,6 +57,10 @@ std::optional<AgentClass> to_core_class(uint8_t value) {
   return static_cast<AgentClass>(value);
 }
 
+AgentClass to_core_class_or_unknown(uint8_t value) {
+  return to_core_class(value).value_or(AgentClass::Unknown);
+}
+
 gohome::ObjectClass to_msg_class(AgentClass cls) {
   gohome::ObjectClass out;
   out.value = static_cast<uint8_t>(cls);
@@ -139,7 +143,7 @@ gohome::AutowarePredictedObjects to_autoware(const gohome::PredictionArray& pred
     a.object_id = uuid != uuids.end() ? uuid->second : uuid_from_object_id(p.id);
     a.existence_probability = 1.0f;
     Label label;
-    label.label = autoware_label(to_core_class(p.classification.value).value_or(AgentClass::Unknown));
+    label.label = autoware_label(to_core_class_or_unknown(p.classification.value));
     label.probability = 1.0f;
     a.classification.push_back(label);
     a.shape.type = gohome::AutowareShape::BOUNDING_BOX;
@@ -356,7 +360,7 @@ gohome_lcm::predictions_t to_lcm(const gohome::PredictionArray& msg) {
     auto& lo = out.objects[i];
     lo.id = o.id;
     // LCM keeps the class name: older subscribers read it as they always did.
-    lo.classification = gohome::to_string(to_core_class(o.classification.value).value_or(AgentClass::Unknown));
+    lo.classification = gohome::to_string(to_core_class_or_unknown(o.classification.value));
     lo.fallback = o.fallback;
     lo.fallback_reason = o.fallback_reason;
     lo.num_trajectories = static_cast<int32_t>(o.trajectories.size());

@@ -30,7 +30,7 @@ struct Sample {
 };
 
 const char* class_name(const gohome::ObjectPrediction& o) {
-  return gohome::to_string(gohome_ros::to_core_class(o.classification.value).value_or(gohome::AgentClass::Unknown));
+  return gohome::to_string(gohome_ros::to_core_class_or_unknown(o.classification.value));
 }
 
 class DemoEvaluator {

@@ -58,110 +58,124 @@ PredictorNodelet::PredictorNodelet() = default;
 PredictorNodelet::~PredictorNodelet() = default;
 
 void PredictorNodelet::onInit() {
-  ros::NodeHandle& nh = getNodeHandle();
-  ros::NodeHandle& pnh = getPrivateNodeHandle();
   try {
-    const auto model_paths = require<std::vector<std::string>>(pnh, "model_paths");
-    const auto ensemble_weights = require<std::vector<double>>(pnh, "ensemble_weights");
-    map_frame_param_ = require<std::string>(pnh, "map_frame");
-    for (const auto& c : require<std::vector<std::string>>(pnh, "predict_classes")) {
-      const gohome::AgentClass cls = gohome::agent_class_from_string(c);
-      if (cls == gohome::AgentClass::Unknown)
-        throw std::runtime_error("parameter ~predict_classes: '" + c + "' is not a class (vehicle, "
-                                 "pedestrian, cyclist, motorcycle, bus, truck)");
-      predict_classes_.insert(static_cast<int>(cls));
-    }
-    const auto input_format = require<std::string>(pnh, "input_format");
-    if (input_format != "gohome" && input_format != "autoware")
-      throw std::runtime_error("parameter ~input_format is '" + input_format + "', not gohome or autoware");
-    const auto autoware_topic = require<std::string>(pnh, "autoware_predictions_topic");
-    autoware_output_ = !autoware_topic.empty();
-    predict_rate_ = require<double>(pnh, "predict_rate");
-    track_timeout_ = require<double>(pnh, "track_timeout");
-    tf_timeout_ = require<double>(pnh, "tf_timeout");
-    const int tf_queue_size = require<int>(pnh, "tf_queue_size");
-    warn_throttle_ = require<double>(pnh, "warn_throttle");
-    diagnostic_period_ = require<double>(pnh, "diagnostic_period");
-    fallback_warn_share_ = require<double>(pnh, "fallback_warn_share");
-    latency_warn_ms_ = require<double>(pnh, "latency_warn_ms");
-    if (!(tf_timeout_ >= 0)) throw std::runtime_error("parameter ~tf_timeout must be >= 0");
-    if (tf_queue_size < 1) throw std::runtime_error("parameter ~tf_queue_size must be >= 1");
-    tf_queue_size_ = static_cast<size_t>(tf_queue_size);
-    if (!(diagnostic_period_ > 0)) throw std::runtime_error("parameter ~diagnostic_period must be > 0");
-    options_.max_lane_distance = require<double>(pnh, "max_lane_distance");
-    options_.parked_speed = require<double>(pnh, "parked_speed");
-    options_.validate();  // once here, rather than rejecting every prediction later
-    publish_markers_ = require<bool>(pnh, "publish_markers");
-    marker_lifetime_ = require<double>(pnh, "marker_lifetime");
-    if (!(marker_lifetime_ >= 0)) throw std::runtime_error("parameter ~marker_lifetime must be >= 0");
-    publish_heatmap_ = require<bool>(pnh, "publish_heatmap");
-    heatmap_object_id_ = require<int>(pnh, "heatmap_object_id");
-    const bool lcm_enabled = require<bool>(pnh, "lcm_enabled");
-    const auto lcm_url = require<std::string>(pnh, "lcm_url");
-    const auto lcm_channel = require<std::string>(pnh, "lcm_channel");
-    const int queue_size = require<int>(pnh, "queue_size");
-    const auto map_topic = require<std::string>(pnh, "map_topic");
-    const auto tracks_topic = require<std::string>(pnh, "tracks_topic");
-    const auto predictions_topic = require<std::string>(pnh, "predictions_topic");
-    const auto markers_topic = require<std::string>(pnh, "markers_topic");
-    const auto map_markers_topic = require<std::string>(pnh, "map_markers_topic");
-    const auto heatmap_topic = require<std::string>(pnh, "heatmap_topic");
-    const auto time_topic = require<std::string>(pnh, "processing_time_topic");
-    if (model_paths.empty()) throw std::runtime_error("parameter ~model_paths is empty");
-
-    const int threads = require<int>(pnh, "threads");
-    if (threads < 1) throw std::runtime_error("parameter ~threads must be >= 1");
-    predictor_ = std::make_unique<gohome::Predictor>(model_paths, ensemble_weights);
-    for (int i = 1; i < threads; ++i)  // one Predictor per thread: each keeps its own buffers
-      helpers_.push_back(std::make_unique<gohome::Predictor>(model_paths, ensemble_weights));
-    helper_rejected_.resize(helpers_.size());
-    const gohome::ModelConfig& cfg = predictor_->config();
-    history_ = std::make_unique<TrackHistory>(gohome::Featurizer::history_needed(cfg), track_timeout_);
-    model_file_ = model_paths.front();
-    model_config_hash_ = config_hash(cfg);
-    std::ostringstream classes;
-    for (const auto& c : cfg.classes) classes << c << ' ';
-    NODELET_INFO("gohome predictor: model %s (K=%d, %d x %.2f s history, %d x %.2f s future, "
-                 "classes: %s)", model_paths.front().c_str(), cfg.num_modes, cfg.hist_steps,
-                 cfg.dt, cfg.future_steps, cfg.dt, classes.str().c_str());
-    if (lcm_enabled) {
-      lcm_ = std::make_unique<LcmMirror>(lcm_url, lcm_channel);
-      NODELET_INFO("gohome predictor: LCM mirror on %s channel %s", lcm_url.c_str(),
-                   lcm_channel.c_str());
-    }
-
-    tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
-    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_);
-    tf_retry_timer_ = nh.createWallTimer(ros::WallDuration(kTfRetryPeriod), &PredictorNodelet::on_tf_retry,
-                                         this, /*oneshot=*/false, /*autostart=*/false);
-    predictions_pub_ = nh.advertise<gohome::PredictionArray>(predictions_topic, 10);
-    if (publish_markers_) {
-      markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>(markers_topic, 10);
-      map_markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>(map_markers_topic, 1, /*latch=*/true);
-    }
-    if (publish_heatmap_) heatmap_pub_ = nh.advertise<nav_msgs::OccupancyGrid>(heatmap_topic, 2);
-    time_pub_ = nh.advertise<std_msgs::Float64>(time_topic, 10);
-    if (autoware_output_) autoware_pub_ = nh.advertise<gohome::AutowarePredictedObjects>(autoware_topic, 10);
-    map_sub_ = nh.subscribe(map_topic, 1, &PredictorNodelet::on_map, this);
-    if (input_format == "autoware")
-      tracks_sub_ = nh.subscribe(tracks_topic, queue_size, &PredictorNodelet::on_autoware_tracks, this);
-    else
-      tracks_sub_ = nh.subscribe(tracks_topic, queue_size, &PredictorNodelet::on_tracks_received, this);
-    if (predict_rate_ > 0)
-      timer_ = nh.createTimer(ros::Duration(1.0 / predict_rate_), &PredictorNodelet::on_timer, this);
-
-    latency_ms_.reserve(kLatencyWindow);
-    reported_at_ = ros::WallTime::now();
-    diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
-    diagnostics_->setHardwareID("none");
-    diagnostics_->add("predictor", this, &PredictorNodelet::diagnose);
-    // Wall time: the status must keep coming when /clock stops.
-    diagnostics_timer_ = nh.createTimer(ros::Duration(diagnostic_period_),
-                                        [this](const ros::TimerEvent&) { diagnostics_->force_update(); });
+    const Topics topics = read_parameters(getPrivateNodeHandle());
+    load_models(getPrivateNodeHandle());
+    connect(getNodeHandle(), topics);
+    start_diagnostics(getNodeHandle(), getPrivateNodeHandle());
   } catch (const std::exception& e) {
     NODELET_FATAL("gohome predictor cannot start: %s", e.what());
     throw;
   }
+}
+
+PredictorNodelet::Topics PredictorNodelet::read_parameters(const ros::NodeHandle& pnh) {
+  map_frame_param_ = require<std::string>(pnh, "map_frame");
+  for (const auto& c : require<std::vector<std::string>>(pnh, "predict_classes")) {
+    const gohome::AgentClass cls = gohome::agent_class_from_string(c);
+    if (cls == gohome::AgentClass::Unknown)
+      throw std::runtime_error("parameter ~predict_classes: '" + c + "' is not a class (vehicle, "
+                               "pedestrian, cyclist, motorcycle, bus, truck)");
+    predict_classes_.insert(static_cast<int>(cls));
+  }
+  Topics topics;
+  topics.input_format = require<std::string>(pnh, "input_format");
+  if (topics.input_format != "gohome" && topics.input_format != "autoware")
+    throw std::runtime_error("parameter ~input_format is '" + topics.input_format + "', not gohome or autoware");
+  topics.autoware_predictions = require<std::string>(pnh, "autoware_predictions_topic");
+  autoware_output_ = !topics.autoware_predictions.empty();
+  predict_rate_ = require<double>(pnh, "predict_rate");
+  track_timeout_ = require<double>(pnh, "track_timeout");
+  tf_timeout_ = require<double>(pnh, "tf_timeout");
+  const int tf_queue_size = require<int>(pnh, "tf_queue_size");
+  warn_throttle_ = require<double>(pnh, "warn_throttle");
+  diagnostic_period_ = require<double>(pnh, "diagnostic_period");
+  fallback_warn_share_ = require<double>(pnh, "fallback_warn_share");
+  latency_warn_ms_ = require<double>(pnh, "latency_warn_ms");
+  if (!(tf_timeout_ >= 0)) throw std::runtime_error("parameter ~tf_timeout must be >= 0");
+  if (tf_queue_size < 1) throw std::runtime_error("parameter ~tf_queue_size must be >= 1");
+  tf_queue_size_ = static_cast<size_t>(tf_queue_size);
+  if (!(diagnostic_period_ > 0)) throw std::runtime_error("parameter ~diagnostic_period must be > 0");
+  options_.max_lane_distance = require<double>(pnh, "max_lane_distance");
+  options_.parked_speed = require<double>(pnh, "parked_speed");
+  options_.validate();  // once here, rather than rejecting every prediction later
+  publish_markers_ = require<bool>(pnh, "publish_markers");
+  marker_lifetime_ = require<double>(pnh, "marker_lifetime");
+  if (!(marker_lifetime_ >= 0)) throw std::runtime_error("parameter ~marker_lifetime must be >= 0");
+  publish_heatmap_ = require<bool>(pnh, "publish_heatmap");
+  heatmap_object_id_ = require<int>(pnh, "heatmap_object_id");
+  topics.lcm_enabled = require<bool>(pnh, "lcm_enabled");
+  topics.lcm_url = require<std::string>(pnh, "lcm_url");
+  topics.lcm_channel = require<std::string>(pnh, "lcm_channel");
+  topics.queue_size = require<int>(pnh, "queue_size");
+  topics.map = require<std::string>(pnh, "map_topic");
+  topics.tracks = require<std::string>(pnh, "tracks_topic");
+  topics.predictions = require<std::string>(pnh, "predictions_topic");
+  topics.markers = require<std::string>(pnh, "markers_topic");
+  topics.map_markers = require<std::string>(pnh, "map_markers_topic");
+  topics.heatmap = require<std::string>(pnh, "heatmap_topic");
+  topics.processing_time = require<std::string>(pnh, "processing_time_topic");
+  return topics;
+}
+
+void PredictorNodelet::load_models(const ros::NodeHandle& pnh) {
+  const auto model_paths = require<std::vector<std::string>>(pnh, "model_paths");
+  const auto ensemble_weights = require<std::vector<double>>(pnh, "ensemble_weights");
+  if (model_paths.empty()) throw std::runtime_error("parameter ~model_paths is empty");
+  const int threads = require<int>(pnh, "threads");
+  if (threads < 1) throw std::runtime_error("parameter ~threads must be >= 1");
+  predictor_ = std::make_unique<gohome::Predictor>(model_paths, ensemble_weights);
+  for (int i = 1; i < threads; ++i)  // one Predictor per thread: each keeps its own buffers
+    helpers_.push_back(std::make_unique<gohome::Predictor>(model_paths, ensemble_weights));
+  helper_rejected_.resize(helpers_.size());
+  const gohome::ModelConfig& cfg = predictor_->config();
+  history_ = std::make_unique<TrackHistory>(gohome::Featurizer::history_needed(cfg), track_timeout_);
+  model_file_ = model_paths.front();
+  model_config_hash_ = config_hash(cfg);
+  std::ostringstream classes;
+  for (const auto& c : cfg.classes) classes << c << ' ';
+  NODELET_INFO("gohome predictor: model %s (K=%d, %d x %.2f s history, %d x %.2f s future, "
+               "classes: %s)", model_paths.front().c_str(), cfg.num_modes, cfg.hist_steps,
+               cfg.dt, cfg.future_steps, cfg.dt, classes.str().c_str());
+}
+
+void PredictorNodelet::connect(ros::NodeHandle& nh, const Topics& topics) {
+  if (topics.lcm_enabled) {
+    lcm_ = std::make_unique<LcmMirror>(topics.lcm_url, topics.lcm_channel);
+    NODELET_INFO("gohome predictor: LCM mirror on %s channel %s", topics.lcm_url.c_str(),
+                 topics.lcm_channel.c_str());
+  }
+  tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
+  tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_);
+  tf_retry_timer_ = nh.createWallTimer(ros::WallDuration(kTfRetryPeriod), &PredictorNodelet::on_tf_retry,
+                                       this, /*oneshot=*/false, /*autostart=*/false);
+  predictions_pub_ = nh.advertise<gohome::PredictionArray>(topics.predictions, 10);
+  if (publish_markers_) {
+    markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>(topics.markers, 10);
+    map_markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>(topics.map_markers, 1, /*latch=*/true);
+  }
+  if (publish_heatmap_) heatmap_pub_ = nh.advertise<nav_msgs::OccupancyGrid>(topics.heatmap, 2);
+  time_pub_ = nh.advertise<std_msgs::Float64>(topics.processing_time, 10);
+  if (autoware_output_)
+    autoware_pub_ = nh.advertise<gohome::AutowarePredictedObjects>(topics.autoware_predictions, 10);
+  map_sub_ = nh.subscribe(topics.map, 1, &PredictorNodelet::on_map, this);
+  if (topics.input_format == "autoware")
+    tracks_sub_ = nh.subscribe(topics.tracks, topics.queue_size, &PredictorNodelet::on_autoware_tracks, this);
+  else
+    tracks_sub_ = nh.subscribe(topics.tracks, topics.queue_size, &PredictorNodelet::on_tracks_received, this);
+  if (predict_rate_ > 0)
+    timer_ = nh.createTimer(ros::Duration(1.0 / predict_rate_), &PredictorNodelet::on_timer, this);
+}
+
+void PredictorNodelet::start_diagnostics(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
+  latency_ms_.reserve(kLatencyWindow);
+  reported_at_ = ros::WallTime::now();
+  diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
+  diagnostics_->setHardwareID("none");
+  diagnostics_->add("predictor", this, &PredictorNodelet::diagnose);
+  // Wall time: the status must keep coming when /clock stops.
+  diagnostics_timer_ = nh.createTimer(ros::Duration(diagnostic_period_),
+                                      [this](const ros::TimerEvent&) { diagnostics_->force_update(); });
 }
 
 void PredictorNodelet::warn_once(const std::string& cause, const std::string& text) {

@@ -2,6 +2,8 @@
 collector of /rosout lines. Expected values in the tests are computed from these inputs, never
 from the predictor."""
 import math
+import os
+import sys
 import threading
 import time
 
@@ -9,7 +11,10 @@ import rospy
 from geometry_msgs.msg import Point
 from rosgraph_msgs.msg import Log
 
-from gohome.msg import LaneletMap, MapLanelet, ObjectClass, TrackedObject, TrackedObjectArray
+from gohome.msg import LaneletMap, MapLanelet, TrackedObject, TrackedObjectArray
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.realpath(__file__)), "..", "..", "scripts"))
+from gohome_ros_io import class_values  # noqa: E402  (one table of class names, from ObjectClass)
 
 LANE_WIDTH = 3.5
 
@@ -38,7 +43,7 @@ def straight_road_map(frame="map", length=200.0, lanes=2, source="test straight 
 
 def class_name(value):
     """gohome/ObjectClass value -> lower-case name (what the LCM mirror carries)."""
-    names = {v: k.lower() for k, v in vars(ObjectClass).items() if k.isupper() and isinstance(v, int)}
+    names = {v: k for k, v in class_values().items()}
     return names.get(value, "unknown")
 
 
@@ -47,8 +52,7 @@ def obj(oid, x, y, yaw=0.0, v=10.0, cls="vehicle"):
     o = TrackedObject()
     o.id = oid
     if isinstance(cls, str):
-        values = {k.lower(): v for k, v in vars(ObjectClass).items() if k.isupper() and isinstance(v, int)}
-        cls = values[cls]
+        cls = class_values()[cls]
     o.classification.value = cls
     o.pose.position.x, o.pose.position.y = x, y
     o.pose.orientation.z, o.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
