@@ -124,169 +124,200 @@ static std::string cpu_model() {
   return model + " [" + (simd.empty() ? "no SIMD flags found" : simd) + "]";
 }
 
-int main(int argc, char** argv) {
+namespace {
+
+struct BenchArgs {
   std::string weights_path;
   int reps = 20;
   unsigned seed = 1;
-  std::string sizes_arg = "2x1:10,3x3:40,6x6:64";
-  std::string threads_arg = "1,2";
+  std::string sizes = "2x1:10,3x3:40,6x6:64";
+  std::string threads = "1,2";
+};
+
+// false: --help was given (usage printed).
+bool parse_args(int argc, char** argv, BenchArgs& a) {
   cli::Args args("bench_pipeline", argc, argv);
   while (args.next()) {
     if (args.help()) {
       usage();
-      return 0;
+      return false;
     } else if (args.flag() == "--weights") {
-      weights_path = args.value();
+      a.weights_path = args.value();
     } else if (args.flag() == "--reps") {
-      reps = static_cast<int>(args.integer(1, 1000000));
+      a.reps = static_cast<int>(args.integer(1, 1000000));
     } else if (args.flag() == "--seed") {
-      seed = static_cast<unsigned>(args.integer(0, 4294967295LL));
+      a.seed = static_cast<unsigned>(args.integer(0, 4294967295LL));
     } else if (args.flag() == "--sizes") {
-      sizes_arg = args.value();
+      a.sizes = args.value();
     } else if (args.flag() == "--scene-threads") {
-      threads_arg = args.value();
+      a.threads = args.value();
     } else {
       args.unknown();
     }
   }
+  return true;
+}
+
+void print_row(const char* name, Samples& s) {
+  std::printf("  %-34s %8zu %10.1f %12.1f %12.1f\n", name, s.us.size(), s.quantile(0.0),
+              s.quantile(0.5), s.quantile(0.9));
+}
+
+// Each stage of one target's prediction, timed on its own, then the whole Predictor::predict
+// call for that target; every vehicle target of the scene, reps times after one untimed
+// warm-up pass that sizes every buffer. Prints the scene's line and the stage table.
+void time_stages(const Scene& scene, const std::vector<size_t>& targets, const Model& model,
+                 Predictor& predictor, int reps, const SceneSize& size) {
+  const ModelConfig& cfg = model.config();
+  const Featurizer featurizer(cfg);
+  GreedySampler sampler(cfg.sampler_radius, cfg.sampler_mean_shift_steps);
+  const double t_now = scene.current_time;
+  Samples build, feat, rank, raster, heat, fwd, samp, comp, pred;
+  LaneGraph graph;
+  for (int r = 0; r < std::max(1, reps / 4); ++r) {
+    const auto t0 = Clock::now();
+    graph = LaneGraph::build(scene.lanelets, cfg);
+    build.us.push_back(micros(t0, Clock::now()));
+  }
+  Features f;
+  Workspace ws;
+  RasterCells cells;
+  std::vector<EndPoint> ends;
+  std::vector<Eigen::MatrixX2d> trajs;
+  double lanes_sum = 0, support_sum = 0, fallbacks = 0;
+  int counted = 0;
+  for (int r = -1; r < reps; ++r)
+    for (size_t j : targets) {
+      const auto t0 = Clock::now();
+      featurizer.featurize(graph, scene.agents, j, t_now, f);
+      const auto t1 = Clock::now();
+      if (f.num_lanes == 0) continue;
+      model.rank(f, ws);
+      const auto t2a = Clock::now();
+      featurizer.raster_cells(graph, f, ws.top_lanes.data(), static_cast<int>(ws.top_lanes.size()), cells);
+      const auto t2b = Clock::now();
+      model.heatmap(cells, ws);
+      const auto t2 = Clock::now();
+      const int n = sampler.sample(ws.heatmap, cfg.num_modes, ends);
+      const auto t3 = Clock::now();
+      if (n > 0) model.complete(f, ends, n, trajs);
+      const auto t4 = Clock::now();
+      const auto p = predictor.predict(scene.agents, t_now, {scene.agents[j].id});
+      const auto t5 = Clock::now();
+      if (r < 0) continue;
+      feat.us.push_back(micros(t0, t1));
+      rank.us.push_back(micros(t1, t2a));
+      raster.us.push_back(micros(t2a, t2b));
+      heat.us.push_back(micros(t2b, t2));
+      fwd.us.push_back(micros(t1, t2));
+      samp.us.push_back(micros(t2, t3));
+      comp.us.push_back(micros(t3, t4));
+      pred.us.push_back(micros(t4, t5));
+      lanes_sum += f.num_lanes;
+      support_sum += ws.heatmap.support.size();
+      fallbacks += p[0].fallback ? 1 : 0;
+      ++counted;
+    }
+  const double denom = std::max(1, counted);
+  std::printf("\nscene %s: grid %dx%d, %zu lanelets -> %zu pieces, %zu agents, %zu vehicle targets, "
+              "t=%.1f s; mean %.1f lanes encoded, %.0f heatmap pixels in support, %.0f%% fallback\n",
+              size.name.c_str(), size.blocks_x, size.blocks_y, scene.lanelets.size(),
+              graph.pieces().size(), scene.agents.size(), targets.size(), t_now, lanes_sum / denom,
+              support_sum / denom, 100.0 * fallbacks / denom);
+  // min: the best case on a shared machine (least preemption); median and p90 include it.
+  std::printf("  %-34s %8s %10s %12s %12s\n", "stage", "n", "min [us]", "median [us]", "p90 [us]");
+  print_row("map: LaneGraph::build (per map)", build);
+  print_row("featurize", feat);
+  print_row("model forward (rank+cells+heatmap)", fwd);
+  print_row("  Model::rank (enc+graph+ranking)", rank);
+  print_row("  raster cell geometry (top-k)", raster);
+  print_row("  Model::heatmap (rasters+cells)", heat);
+  print_row("sampler", samp);
+  print_row("completion (traj MLP)", comp);
+  print_row("Predictor::predict (1 target)", pred);
+}
+
+// The whole scene, every vehicle target, split in contiguous slices over `threads` Predictors of
+// the pool, as the nodelet's ~threads does. Prints one row.
+void time_whole_scene(const Scene& scene, const std::vector<int64_t>& ids,
+                      std::vector<std::unique_ptr<Predictor>>& pool, int threads, int reps) {
+  const double t_now = scene.current_time;
+  std::vector<std::vector<int64_t>> slices(threads);
+  for (size_t i = 0; i < ids.size(); ++i) slices[i * threads / ids.size()].push_back(ids[i]);
+  Samples whole;
+  for (int r = -1; r < reps; ++r) {
+    const auto t0 = Clock::now();
+    std::vector<std::future<size_t>> others;
+    for (int k = 1; k < threads; ++k)
+      others.push_back(std::async(std::launch::async, [&, k] {
+        return pool[k]->predict(scene.agents, t_now, slices[k]).size();
+      }));
+    size_t n = pool[0]->predict(scene.agents, t_now, slices[0]).size();
+    for (auto& f : others) n += f.get();
+    const auto t1 = Clock::now();
+    if (n != ids.size()) throw Error("whole scene: " + std::to_string(n) + " predictions for " +
+                                     std::to_string(ids.size()) + " targets");
+    if (r >= 0) whole.us.push_back(micros(t0, t1));
+  }
+  char name[64];
+  std::snprintf(name, sizeof name, "whole scene, %zu targets, %d thr", ids.size(), threads);
+  print_row(name, whole);
+}
+
+void run(BenchArgs a) {
+  Eigen::setNbThreads(1);
+  const auto sizes = parse_sizes(a.sizes);
+  const auto scene_threads = parse_threads(a.threads);
+  std::string temp_file;
+  if (a.weights_path.empty()) {
+    a.weights_path = temp_file = cli::write_random_weights("gohome_bench", a.seed);
+    std::printf("weights: RANDOM (default config, seed %u)\n", a.seed);
+  } else {
+    std::printf("weights: %s\n", a.weights_path.c_str());
+  }
+  const WeightsFile file = WeightsFile::load(a.weights_path);
+  const Model model(file);
+  const ModelConfig& cfg = model.config();
+  Predictor predictor({a.weights_path});
+  std::vector<std::unique_ptr<Predictor>> pool;  // the whole-scene rows' threads
+  for (int i = 0; i < *std::max_element(scene_threads.begin(), scene_threads.end()); ++i)
+    pool.push_back(std::make_unique<Predictor>(std::vector<std::string>{a.weights_path}));
+  if (!temp_file.empty()) std::filesystem::remove(temp_file);
+  std::printf("cpu: %s; product kernel: %s (GOHOME_KERNEL forces generic, avx2 or avx512)\n",
+              cpu_model().c_str(), kernels::isa_name(kernels::active_isa()));
+  std::printf("config: C=%d, top_k=%d, heatmap %dx%d @ %.2f m, max_lanes=%d, K=%d; reps=%d, 1 thread\n",
+              cfg.channels, cfg.top_k, cfg.heatmap_rows, cfg.heatmap_cols, cfg.heatmap_resolution,
+              cfg.max_lanes, cfg.num_modes, a.reps);
+  const Featurizer featurizer(cfg);
+  for (const SceneSize& size : sizes) {
+    synthetic::Options opt;
+    opt.seed = a.seed;
+    opt.num_agents = size.agents;
+    const Scene scene = synthetic::generate_grid(size.blocks_x, size.blocks_y, opt);
+    predictor.set_map(scene.lanelets);
+    std::vector<size_t> targets;
+    std::vector<int64_t> ids;
+    for (size_t j = 0; j < scene.agents.size(); ++j) {
+      AgentState s;
+      if (scene.agents[j].cls == AgentClass::Vehicle &&
+          featurizer.state_at(scene.agents[j], scene.current_time, s)) {
+        targets.push_back(j);
+        ids.push_back(scene.agents[j].id);
+      }
+    }
+    time_stages(scene, targets, model, predictor, a.reps, size);
+    for (auto& p : pool) p->set_map(scene.lanelets);
+    for (int threads : scene_threads) time_whole_scene(scene, ids, pool, threads, a.reps);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  BenchArgs args;
+  if (!parse_args(argc, argv, args)) return 0;
   try {
-    Eigen::setNbThreads(1);
-    const auto sizes = parse_sizes(sizes_arg);
-    const auto scene_threads = parse_threads(threads_arg);
-    std::string temp_file;
-    if (weights_path.empty()) {
-      weights_path = temp_file = cli::write_random_weights("gohome_bench", seed);
-      std::printf("weights: RANDOM (default config, seed %u)\n", seed);
-    } else {
-      std::printf("weights: %s\n", weights_path.c_str());
-    }
-    const WeightsFile file = WeightsFile::load(weights_path);
-    const Model model(file);
-    const ModelConfig& cfg = model.config();
-    Predictor predictor({weights_path});
-    std::vector<std::unique_ptr<Predictor>> pool;  // the whole-scene rows' threads
-    for (int i = 0; i < *std::max_element(scene_threads.begin(), scene_threads.end()); ++i)
-      pool.push_back(std::make_unique<Predictor>(std::vector<std::string>{weights_path}));
-    if (!temp_file.empty()) std::filesystem::remove(temp_file);
-    const Featurizer featurizer(cfg);
-    GreedySampler sampler(cfg.sampler_radius, cfg.sampler_mean_shift_steps);
-    std::printf("cpu: %s; product kernel: %s (GOHOME_KERNEL forces generic, avx2 or avx512)\n",
-                cpu_model().c_str(), kernels::isa_name(kernels::active_isa()));
-    std::printf("config: C=%d, top_k=%d, heatmap %dx%d @ %.2f m, max_lanes=%d, K=%d; reps=%d, 1 thread\n",
-                cfg.channels, cfg.top_k, cfg.heatmap_rows, cfg.heatmap_cols, cfg.heatmap_resolution,
-                cfg.max_lanes, cfg.num_modes, reps);
-
-    for (const SceneSize& size : sizes) {
-      synthetic::Options opt;
-      opt.seed = seed;
-      opt.num_agents = size.agents;
-      const Scene scene = synthetic::generate_grid(size.blocks_x, size.blocks_y, opt);
-      const double t_now = scene.current_time;
-
-      Samples build, feat, rank, raster, heat, fwd, samp, comp, pred;
-      LaneGraph graph;
-      for (int r = 0; r < std::max(1, reps / 4); ++r) {
-        const auto t0 = Clock::now();
-        graph = LaneGraph::build(scene.lanelets, cfg);
-        build.us.push_back(micros(t0, Clock::now()));
-      }
-      predictor.set_map(scene.lanelets);
-
-      std::vector<size_t> targets;
-      for (size_t j = 0; j < scene.agents.size(); ++j) {
-        AgentState s;
-        if (scene.agents[j].cls == AgentClass::Vehicle && featurizer.state_at(scene.agents[j], t_now, s))
-          targets.push_back(j);
-      }
-      Features f;
-      Workspace ws;
-      RasterCells cells;
-      std::vector<EndPoint> ends;
-      std::vector<Eigen::MatrixX2d> trajs;
-      double lanes_sum = 0, support_sum = 0, fallbacks = 0;
-      int counted = 0;
-      // One untimed warm-up pass sizes every buffer.
-      for (int r = -1; r < reps; ++r)
-        for (size_t j : targets) {
-          const auto t0 = Clock::now();
-          featurizer.featurize(graph, scene.agents, j, t_now, f);
-          const auto t1 = Clock::now();
-          if (f.num_lanes == 0) continue;
-          model.rank(f, ws);
-          const auto t2a = Clock::now();
-          featurizer.raster_cells(graph, f, ws.top_lanes.data(), static_cast<int>(ws.top_lanes.size()), cells);
-          const auto t2b = Clock::now();
-          model.heatmap(cells, ws);
-          const auto t2 = Clock::now();
-          const int n = sampler.sample(ws.heatmap, cfg.num_modes, ends);
-          const auto t3 = Clock::now();
-          if (n > 0) model.complete(f, ends, n, trajs);
-          const auto t4 = Clock::now();
-          const auto p = predictor.predict(scene.agents, t_now, {scene.agents[j].id});
-          const auto t5 = Clock::now();
-          if (r < 0) continue;
-          feat.us.push_back(micros(t0, t1));
-          rank.us.push_back(micros(t1, t2a));
-          raster.us.push_back(micros(t2a, t2b));
-          heat.us.push_back(micros(t2b, t2));
-          fwd.us.push_back(micros(t1, t2));
-          samp.us.push_back(micros(t2, t3));
-          comp.us.push_back(micros(t3, t4));
-          pred.us.push_back(micros(t4, t5));
-          lanes_sum += f.num_lanes;
-          support_sum += ws.heatmap.support.size();
-          fallbacks += p[0].fallback ? 1 : 0;
-          ++counted;
-        }
-      const double denom = std::max(1, counted);
-      std::printf("\nscene %s: grid %dx%d, %zu lanelets -> %zu pieces, %zu agents, %zu vehicle targets, "
-                  "t=%.1f s; mean %.1f lanes encoded, %.0f heatmap pixels in support, %.0f%% fallback\n",
-                  size.name.c_str(), size.blocks_x, size.blocks_y, scene.lanelets.size(),
-                  graph.pieces().size(), scene.agents.size(), targets.size(), t_now, lanes_sum / denom,
-                  support_sum / denom, 100.0 * fallbacks / denom);
-      // min: the best case on a shared machine (least preemption); median and p90 include it.
-      std::printf("  %-34s %8s %10s %12s %12s\n", "stage", "n", "min [us]", "median [us]", "p90 [us]");
-      auto row = [](const char* name, Samples& s) {
-        std::printf("  %-34s %8zu %10.1f %12.1f %12.1f\n", name, s.us.size(), s.quantile(0.0),
-                    s.quantile(0.5), s.quantile(0.9));
-      };
-      row("map: LaneGraph::build (per map)", build);
-      row("featurize", feat);
-      row("model forward (rank+cells+heatmap)", fwd);
-      row("  Model::rank (enc+graph+ranking)", rank);
-      row("  raster cell geometry (top-k)", raster);
-      row("  Model::heatmap (rasters+cells)", heat);
-      row("sampler", samp);
-      row("completion (traj MLP)", comp);
-      row("Predictor::predict (1 target)", pred);
-
-      // The whole scene, every vehicle target, split in contiguous slices over the threads.
-      std::vector<int64_t> ids;
-      for (size_t j : targets) ids.push_back(scene.agents[j].id);
-      for (auto& p : pool) p->set_map(scene.lanelets);
-      for (int threads : scene_threads) {
-        std::vector<std::vector<int64_t>> slices(threads);
-        for (size_t i = 0; i < ids.size(); ++i) slices[i * threads / ids.size()].push_back(ids[i]);
-        Samples whole;
-        for (int r = -1; r < reps; ++r) {
-          const auto t0 = Clock::now();
-          std::vector<std::future<size_t>> others;
-          for (int k = 1; k < threads; ++k)
-            others.push_back(std::async(std::launch::async, [&, k] {
-              return pool[k]->predict(scene.agents, t_now, slices[k]).size();
-            }));
-          size_t n = pool[0]->predict(scene.agents, t_now, slices[0]).size();
-          for (auto& f : others) n += f.get();
-          const auto t1 = Clock::now();
-          if (n != ids.size()) throw Error("whole scene: " + std::to_string(n) + " predictions for " +
-                                           std::to_string(ids.size()) + " targets");
-          if (r >= 0) whole.us.push_back(micros(t0, t1));
-        }
-        char name[64];
-        std::snprintf(name, sizeof name, "whole scene, %zu targets, %d thr", ids.size(), threads);
-        row(name, whole);
-      }
-    }
+    run(args);
   } catch (const InputError& e) {  // a bad option value: the usage error status, as cli.hpp's
     std::fprintf(stderr, "bench_pipeline: %s\n", e.what());
     return 2;
