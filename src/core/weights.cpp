@@ -149,12 +149,12 @@ WeightsFile WeightsFile::load(const std::string& path) {
   return parse(bytes, path);
 }
 
-WeightsFile WeightsFile::parse(const std::vector<char>& bytes, const std::string& path) {
-  if (!host_is_little_endian()) fail(path, "this reader needs a little-endian host");
-  const uint64_t file_size = bytes.size();
+namespace {
 
+// The JSON header of a safetensors file; header_len is its length in bytes.
+json read_header(const std::vector<char>& bytes, const std::string& path, uint64_t& header_len) {
+  const uint64_t file_size = bytes.size();
   if (file_size < 8) fail(path, "truncated: " + std::to_string(file_size) + " bytes, no header length");
-  uint64_t header_len = 0;
   std::memcpy(&header_len, bytes.data(), 8);
   if (header_len > file_size - 8)
     fail(path, "truncated: header length " + std::to_string(header_len) + " beyond the file (" +
@@ -166,8 +166,11 @@ WeightsFile WeightsFile::parse(const std::vector<char>& bytes, const std::string
     fail(path, std::string("header is not valid JSON: ") + e.what());
   }
   if (!header.is_object()) fail(path, "header is not a JSON object");
+  return header;
+}
 
-  // Metadata: format version, then the model config.
+// The metadata: format version, then the model config.
+ModelConfig read_config(const json& header, const std::string& path) {
   auto meta = header.find("__metadata__");
   if (meta == header.end() || !meta->is_object()) fail(path, "no '__metadata__' in the header");
   auto version = meta->find("format_version");
@@ -179,56 +182,66 @@ WeightsFile WeightsFile::parse(const std::vector<char>& bytes, const std::string
   if (config_text == meta->end()) fail(path, "'__metadata__' has no 'gohome_config'");
   if (!config_text->is_string())
     fail(path, "'gohome_config' must be a string holding JSON (safetensors metadata is strings)");
-  WeightsFile out;
   try {
-    out.config_ = ModelConfig::from_json(config_text->get<std::string>());
+    return ModelConfig::from_json(config_text->get<std::string>());
   } catch (const std::exception& e) {
     fail(path, std::string("gohome_config: ") + e.what());
   }
+}
 
-  // Tensors.
-  const uint64_t data_start = 8 + header_len, data_size = file_size - data_start;
-  for (auto it = header.begin(); it != header.end(); ++it) {
-    const std::string& name = it.key();
-    if (name == "__metadata__") continue;
-    const json& e = it.value();
-    if (!e.is_object()) fail(path, "tensor '" + name + "': entry is not an object");
-    auto dtype = e.find("dtype");
-    if (dtype == e.end() || !dtype->is_string())
-      fail(path, "tensor '" + name + "': no dtype");
-    if (dtype->get<std::string>() != "F32")
-      fail(path, "tensor '" + name + "': dtype " + dtype->get<std::string>() + ", expected F32");
-    if (!e.contains("shape")) fail(path, "tensor '" + name + "': no shape");
-    if (!e.contains("data_offsets")) fail(path, "tensor '" + name + "': no data_offsets");
-    Tensor t;
-    t.shape = read_int_array(e["shape"], path, name, "shape");
-    const std::vector<int64_t> offsets = read_int_array(e["data_offsets"], path, name, "data_offsets");
-    if (offsets.size() != 2 || offsets[0] > offsets[1])
-      fail(path, "tensor '" + name + "': data_offsets " + shape_str(offsets) +
-                     " is not [begin, end] with begin <= end");
-    // The shape's size, bounded by the file before anything multiplies or allocates it.
-    uint64_t values = 1;
-    const bool empty = std::find(t.shape.begin(), t.shape.end(), 0) != t.shape.end();
-    for (int64_t d : t.shape) {
-      if (empty) break;
-      if (values > data_size / sizeof(float) / static_cast<uint64_t>(d))
-        fail(path, "tensor '" + name + "': shape " + shape_str(t.shape) + " holds more values than the " +
-                       std::to_string(data_size) + " data bytes of the file");
-      values *= static_cast<uint64_t>(d);
-    }
-    const uint64_t begin = static_cast<uint64_t>(offsets[0]), end = static_cast<uint64_t>(offsets[1]);
-    if (end > data_size)
-      fail(path, "truncated: tensor '" + name + "' data_offsets " + shape_str(offsets) +
-                     " beyond the " + std::to_string(data_size) + " data bytes");
-    const uint64_t need = static_cast<uint64_t>(t.numel()) * sizeof(float);
-    if (end - begin != need)
-      fail(path, "tensor '" + name + "': data_offsets " + shape_str(offsets) + " span " +
-                     std::to_string(end - begin) + " bytes, shape " + shape_str(t.shape) +
-                     " needs " + std::to_string(need));
-    t.data.resize(static_cast<size_t>(t.numel()));
-    if (need) std::memcpy(t.data.data(), bytes.data() + data_start + begin, need);
-    out.tensors_.emplace(name, std::move(t));
+// One tensor's header entry and its data; data is the file's data section.
+Tensor read_tensor(const std::string& name, const json& e, const char* data, uint64_t data_size,
+                   const std::string& path) {
+  if (!e.is_object()) fail(path, "tensor '" + name + "': entry is not an object");
+  auto dtype = e.find("dtype");
+  if (dtype == e.end() || !dtype->is_string())
+    fail(path, "tensor '" + name + "': no dtype");
+  if (dtype->get<std::string>() != "F32")
+    fail(path, "tensor '" + name + "': dtype " + dtype->get<std::string>() + ", expected F32");
+  if (!e.contains("shape")) fail(path, "tensor '" + name + "': no shape");
+  if (!e.contains("data_offsets")) fail(path, "tensor '" + name + "': no data_offsets");
+  Tensor t;
+  t.shape = read_int_array(e["shape"], path, name, "shape");
+  const std::vector<int64_t> offsets = read_int_array(e["data_offsets"], path, name, "data_offsets");
+  if (offsets.size() != 2 || offsets[0] > offsets[1])
+    fail(path, "tensor '" + name + "': data_offsets " + shape_str(offsets) +
+                   " is not [begin, end] with begin <= end");
+  // The shape's size, bounded by the file before anything multiplies or allocates it.
+  uint64_t values = 1;
+  const bool empty = std::find(t.shape.begin(), t.shape.end(), 0) != t.shape.end();
+  for (int64_t d : t.shape) {
+    if (empty) break;
+    if (values > data_size / sizeof(float) / static_cast<uint64_t>(d))
+      fail(path, "tensor '" + name + "': shape " + shape_str(t.shape) + " holds more values than the " +
+                     std::to_string(data_size) + " data bytes of the file");
+    values *= static_cast<uint64_t>(d);
   }
+  const uint64_t begin = static_cast<uint64_t>(offsets[0]), end = static_cast<uint64_t>(offsets[1]);
+  if (end > data_size)
+    fail(path, "truncated: tensor '" + name + "' data_offsets " + shape_str(offsets) +
+                   " beyond the " + std::to_string(data_size) + " data bytes");
+  const uint64_t need = static_cast<uint64_t>(t.numel()) * sizeof(float);
+  if (end - begin != need)
+    fail(path, "tensor '" + name + "': data_offsets " + shape_str(offsets) + " span " +
+                   std::to_string(end - begin) + " bytes, shape " + shape_str(t.shape) +
+                   " needs " + std::to_string(need));
+  t.data.resize(static_cast<size_t>(t.numel()));
+  if (need) std::memcpy(t.data.data(), data + begin, need);
+  return t;
+}
+
+}  // namespace
+
+WeightsFile WeightsFile::parse(const std::vector<char>& bytes, const std::string& path) {
+  if (!host_is_little_endian()) fail(path, "this reader needs a little-endian host");
+  uint64_t header_len = 0;
+  const json header = read_header(bytes, path, header_len);
+  WeightsFile out;
+  out.config_ = read_config(header, path);
+  const uint64_t data_start = 8 + header_len, data_size = bytes.size() - data_start;
+  for (auto it = header.begin(); it != header.end(); ++it)
+    if (it.key() != "__metadata__")
+      out.tensors_.emplace(it.key(), read_tensor(it.key(), it.value(), bytes.data() + data_start, data_size, path));
   try {
     check_tensors(out.config_, out.tensors_);
   } catch (const WeightsError& e) {
