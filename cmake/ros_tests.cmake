@@ -39,7 +39,7 @@ set(GOHOME_TEST_INPUTS ${GOHOME_TEST_WEIGHTS})
 # messages) and --no-bond nodelet loads (a bonded loader can abort the manager at teardown).
 # predict_rate: the timer mode; lcm_subscriber: scripts/lcm_example_subscriber.py on a live predictor.
 set(GOHOME_ROSTEST_DEPS gohome_ros predictor_node gohome_lcm_types)
-foreach(t nodelet_and_node bad_input lcm_mirror predict_rate lcm_subscriber diagnostics autoware_adapter)
+foreach(t nodelet_and_node bad_input lcm_mirror predict_rate lcm_subscriber diagnostics autoware_adapter burst)
   add_rostest(test/ros/${t}.test ARGS weights:=${GOHOME_TEST_WEIGHTS} DEPENDENCIES ${GOHOME_ROSTEST_DEPS})
 endforeach()
 

@@ -26,7 +26,8 @@ predict_classes: ["vehicle", "truck", "bus", "motorcycle"]
 # Predictor (weights and map: memory grows with it); the targets are split in order, so the output
 # is the same for any value.
 threads: 1
-# Predictions per second on a timer (sim time aware); 0 = predict on every tracks message.
+# Predictions per second on a timer (sim time aware); 0 = predict on every tracks message (when
+# one arrives while a prediction runs, the next prediction starts from the newest; all are stored).
 predict_rate: 0.0
 # Seconds after which a track not seen again is forgotten.
 track_timeout: 1.0
@@ -47,7 +48,8 @@ warn_throttle: 10.0
 diagnostic_period: 1.0
 fallback_warn_share: 0.5
 latency_warn_ms: 100.0
-# Subscriber queue of the tracks topic.
+# Subscriber queue of the tracks topic. Storing a message takes well under a millisecond (the
+# predictions run on their own thread), so this only has to absorb bursts.
 queue_size: 5
 
 # Topics. Relative names resolve in the node's namespace (/gohome/map for a node at the root),

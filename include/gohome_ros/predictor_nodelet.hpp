@@ -1,12 +1,14 @@
 #pragma once
 // The predictor nodelet: messages in, core calls, messages out. It holds no prediction math;
 // every number it publishes comes from gohome::Predictor.
+#include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <unordered_map>
 #include <unordered_set>
 #include <vector>
@@ -59,8 +61,15 @@ class PredictorNodelet : public nodelet::Nodelet {
   void release_transformable();  // holds mutex_
   void on_tracks(const gohome::TrackedObjectArray::ConstPtr& msg);  // holds mutex_
   void on_timer(const ros::TimerEvent&);
-  void predict_and_publish();  // at history_.last_time(), for current_targets_; holds mutex_
-  // current_targets_ split over predictor_ and helpers_ (~threads), in their order.
+  // Predictions run on their own thread, so that the callbacks only store tracks: every tracks
+  // message reaches the histories however long a prediction takes (a history with holes is not
+  // what the model was trained on), and a prediction always starts from the newest message.
+  // Messages that arrive while one runs are in the histories; only the newest is predicted.
+  void request_prediction();  // holds mutex_
+  void prediction_loop();     // the prediction thread
+  bool take_snapshot();       // holds mutex_ and predict_mutex_; false: nothing to predict
+  void predict_and_publish();  // snapshot_'s targets at its time; holds predict_mutex_ only
+  // snapshot_.targets split over predictor_ and helpers_ (~threads), in their order.
   std::vector<gohome::Prediction> predict_targets(double t_now);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
   // Logs once per cause and then at most every warn_throttle_ seconds (per cause, not per site).
@@ -79,7 +88,22 @@ class PredictorNodelet : public nodelet::Nodelet {
   gohome::PredictOptions options_;
   std::string model_file_, model_config_hash_;
 
-  std::mutex mutex_;
+  // Lock order: predict_mutex_ before mutex_. mutex_ guards what the callbacks touch (histories,
+  // counters, map state); predict_mutex_ the Predictors and snapshot_ (prediction thread, on_map).
+  std::mutex mutex_, predict_mutex_;
+  std::condition_variable wake_;  // with mutex_: want_prediction_ or stopping_ set
+  std::thread prediction_thread_;
+  bool want_prediction_ = false, stopping_ = false;
+  struct Snapshot {  // what one prediction reads, copied from the callbacks' state (buffers reused)
+    std::vector<gohome::Agent> agents;
+    std::vector<int64_t> targets;
+    std::unordered_map<int64_t, gohome::AgentClass> classification;
+    std::unordered_map<int64_t, gohome::TrackedObject> objects_in_map;
+    std::unordered_map<int64_t, Uuid> uuids;
+    ros::Time stamp;
+    double t_now = 0;
+  } snapshot_;
+  uint64_t used_since_prediction_ = 0;  // tracks messages stored since the last snapshot
   std::unique_ptr<gohome::Predictor> predictor_;
   std::vector<std::unique_ptr<gohome::Predictor>> helpers_;  // ~threads - 1 more, same weights and map
   std::vector<std::vector<gohome::Rejection>> helper_rejected_;
@@ -113,6 +137,7 @@ class PredictorNodelet : public nodelet::Nodelet {
   // For /diagnostics: totals since start, and the totals at the last report (for rates and shares).
   struct Counters {
     uint64_t tracks_received = 0, tracks_used = 0, predictions = 0, targets = 0, fallbacks = 0;
+    uint64_t superseded = 0;  // tracks messages stored but not predicted: a newer one came first
     std::map<std::string, uint64_t> rejected;  // by cause
   };
   Counters counters_, reported_;

@@ -152,8 +152,22 @@ class DemoEvaluator {
     finish("");
   }
 
-  void render() {
-    // World bounds: lanes and every track sample.
+  // The picture's pixels and its world -> pixel mapping (y up in the world, down in the image).
+  struct Canvas {
+    cv::Mat img;
+    double x0 = 0, y1 = 0, scale = 1;  // px per metre
+    cv::Point px(double x, double y) const {
+      return cv::Point(static_cast<int>((x - x0) * scale), static_cast<int>((y1 - y) * scale));
+    }
+    void polyline(const std::vector<geometry_msgs::Point>& pts, const cv::Scalar& c, int w) {
+      std::vector<cv::Point> q;
+      for (const auto& p : pts) q.push_back(px(p.x, p.y));
+      if (q.size() >= 2) cv::polylines(img, q, false, c, w, cv::LINE_AA);
+    }
+  };
+
+  // World bounds: lanes and every track sample, with a 5 m margin; at most 1400 px a side.
+  Canvas make_canvas() const {
     double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
     auto grow = [&](double x, double y) {
       x0 = std::min(x0, x); y0 = std::min(y0, y); x1 = std::max(x1, x); y1 = std::max(y1, y);
@@ -169,71 +183,85 @@ class DemoEvaluator {
     if (!std::isfinite(x0)) { x0 = y0 = -50; x1 = y1 = 50; }
     x0 -= 5; y0 -= 5; x1 += 5; y1 += 5;
     const int max_side = 1400;
-    const double scale = max_side / std::max(x1 - x0, y1 - y0);  // px per metre
-    const int width = static_cast<int>((x1 - x0) * scale) + 1;
-    const int height = static_cast<int>((y1 - y0) * scale) + 1;
-    cv::Mat img(height, width, CV_8UC3, cv::Scalar(30, 30, 30));
-    auto px = [&](double x, double y) {
-      return cv::Point(static_cast<int>((x - x0) * scale), static_cast<int>((y1 - y) * scale));
-    };
-    auto polyline = [&](const std::vector<geometry_msgs::Point>& pts, const cv::Scalar& c, int w) {
-      std::vector<cv::Point> q;
-      for (const auto& p : pts) q.push_back(px(p.x, p.y));
-      if (q.size() >= 2) cv::polylines(img, q, false, c, w, cv::LINE_AA);
-    };
-    if (map_)
-      for (const auto& l : map_->lanelets) {
-        polyline(l.left_bound, cv::Scalar(110, 110, 110), 1);
-        polyline(l.right_bound, cv::Scalar(110, 110, 110), 1);
-        polyline(l.centerline, cv::Scalar(70, 70, 70), 1);
-      }
-    // Heatmap: each non-zero cell as a filled, rotated square (the grid is in the target frame).
-    if (heatmap_) {
-      const auto& info = heatmap_->info;
-      const double yaw = tf2::getYaw(info.origin.orientation);
-      const double c = std::cos(yaw), s = std::sin(yaw), r = info.resolution;
-      for (uint32_t row = 0; row < info.height; ++row)
-        for (uint32_t col = 0; col < info.width; ++col) {
-          const int8_t v = heatmap_->data[row * info.width + col];
-          if (v <= 0) continue;
-          std::vector<cv::Point> quad;
-          for (auto [dx, dy] : {std::pair{0., 0.}, {1., 0.}, {1., 1.}, {0., 1.}}) {
-            const double lx = (col + dx) * r, ly = (row + dy) * r;
-            quad.push_back(px(info.origin.position.x + c * lx - s * ly,
-                              info.origin.position.y + s * lx + c * ly));
-          }
-          const double a = v / 100.0;
-          cv::fillConvexPoly(img, quad, cv::Scalar(40, 40 + 180 * a, 80 + 175 * a), cv::LINE_AA);
+    Canvas c;
+    c.x0 = x0;
+    c.y1 = y1;
+    c.scale = max_side / std::max(x1 - x0, y1 - y0);
+    const int width = static_cast<int>((x1 - x0) * c.scale) + 1;
+    const int height = static_cast<int>((y1 - y0) * c.scale) + 1;
+    c.img = cv::Mat(height, width, CV_8UC3, cv::Scalar(30, 30, 30));
+    return c;
+  }
+
+  // Each non-zero heatmap cell as a filled, rotated square (the grid is in the target frame).
+  void draw_heatmap(Canvas& canvas) const {
+    const auto& info = heatmap_->info;
+    const double yaw = tf2::getYaw(info.origin.orientation);
+    const double c = std::cos(yaw), s = std::sin(yaw), r = info.resolution;
+    for (uint32_t row = 0; row < info.height; ++row)
+      for (uint32_t col = 0; col < info.width; ++col) {
+        const int8_t v = heatmap_->data[row * info.width + col];
+        if (v <= 0) continue;
+        std::vector<cv::Point> quad;
+        for (auto [dx, dy] : {std::pair{0., 0.}, {1., 0.}, {1., 1.}, {0., 1.}}) {
+          const double lx = (col + dx) * r, ly = (row + dy) * r;
+          quad.push_back(canvas.px(info.origin.position.x + c * lx - s * ly,
+                                info.origin.position.y + s * lx + c * ly));
         }
-    }
-    const double t_now = preds_->header.stamp.toSec();
-    for (const auto& kv : tracks_) {  // histories (up to t_now) and ground truth futures
+        const double a = v / 100.0;
+        cv::fillConvexPoly(canvas.img, quad, cv::Scalar(40, 40 + 180 * a, 80 + 175 * a), cv::LINE_AA);
+      }
+  }
+
+  // Histories (up to t_now) white, ground-truth futures green.
+  void draw_tracks(Canvas& c, double t_now) const {
+    for (const auto& kv : tracks_) {
       std::vector<cv::Point> hist, fut;
-      for (const auto& s : kv.second) (s.t <= t_now + 1e-6 ? hist : fut).push_back(px(s.x, s.y));
-      if (hist.size() >= 2) cv::polylines(img, hist, false, cv::Scalar(230, 230, 230), 2, cv::LINE_AA);
-      if (fut.size() >= 2) cv::polylines(img, fut, false, cv::Scalar(60, 200, 60), 2, cv::LINE_AA);
-      if (!hist.empty()) cv::circle(img, hist.back(), 4, cv::Scalar(255, 255, 255), -1, cv::LINE_AA);
+      for (const auto& s : kv.second) (s.t <= t_now + 1e-6 ? hist : fut).push_back(c.px(s.x, s.y));
+      if (hist.size() >= 2) cv::polylines(c.img, hist, false, cv::Scalar(230, 230, 230), 2, cv::LINE_AA);
+      if (fut.size() >= 2) cv::polylines(c.img, fut, false, cv::Scalar(60, 200, 60), 2, cv::LINE_AA);
+      if (!hist.empty()) cv::circle(c.img, hist.back(), 4, cv::Scalar(255, 255, 255), -1, cv::LINE_AA);
     }
+  }
+
+  // The K modes of each object, red for the likeliest to blue, least likely drawn first.
+  void draw_predictions(Canvas& c) const {
     for (const auto& o : preds_->objects) {
       double pmax = 0;
       for (const auto& tr : o.trajectories) pmax = std::max(pmax, tr.probability);
       for (auto it = o.trajectories.rbegin(); it != o.trajectories.rend(); ++it) {
         std::vector<cv::Point> q;
-        for (const auto& ps : it->poses) q.push_back(px(ps.pose.position.x, ps.pose.position.y));
+        for (const auto& ps : it->poses) q.push_back(c.px(ps.pose.position.x, ps.pose.position.y));
         const double rel = pmax > 0 ? it->probability / pmax : 0;
-        const cv::Scalar color(255 * (1 - rel), 60, 255 * rel);  // BGR: red likely, blue unlikely
-        if (q.size() >= 2) cv::polylines(img, q, false, color, 2, cv::LINE_AA);
-        if (!q.empty()) cv::circle(img, q.back(), 3, color, -1, cv::LINE_AA);
+        const cv::Scalar color(255 * (1 - rel), 60, 255 * rel);  // BGR
+        if (q.size() >= 2) cv::polylines(c.img, q, false, color, 2, cv::LINE_AA);
+        if (!q.empty()) cv::circle(c.img, q.back(), 3, color, -1, cv::LINE_AA);
       }
     }
-    cv::putText(img, "gohome demo t=" + std::to_string(t_now).substr(0, 5) + "s  " + weights_note_,
+  }
+
+  void render() {
+    Canvas c = make_canvas();
+    if (map_)
+      for (const auto& l : map_->lanelets) {
+        c.polyline(l.left_bound, cv::Scalar(110, 110, 110), 1);
+        c.polyline(l.right_bound, cv::Scalar(110, 110, 110), 1);
+        c.polyline(l.centerline, cv::Scalar(70, 70, 70), 1);
+      }
+    if (heatmap_) draw_heatmap(c);
+    const double t_now = preds_->header.stamp.toSec();
+    draw_tracks(c, t_now);
+    draw_predictions(c);
+    cv::putText(c.img, "gohome demo t=" + std::to_string(t_now).substr(0, 5) + "s  " + weights_note_,
                 cv::Point(10, 24), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(255, 255, 255), 1,
                 cv::LINE_AA);
-    cv::putText(img, "white: history  green: ground truth  red->blue: K predictions by probability",
+    cv::putText(c.img, "white: history  green: ground truth  red->blue: K predictions by probability",
                 cv::Point(10, 48), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(200, 200, 200), 1,
                 cv::LINE_AA);
-    if (cv::imwrite(output_png_, img)) std::printf("wrote %s (%dx%d)\n", output_png_.c_str(), width, height);
-    else std::printf("could not write %s\n", output_png_.c_str());
+    if (cv::imwrite(output_png_, c.img))
+      std::printf("wrote %s (%dx%d)\n", output_png_.c_str(), c.img.cols, c.img.rows);
+    else
+      std::printf("could not write %s\n", output_png_.c_str());
   }
 
   void finish(const std::string& failure) {

@@ -55,7 +55,15 @@ double percentile(std::vector<double> v, double q) {
 }  // namespace
 
 PredictorNodelet::PredictorNodelet() = default;
-PredictorNodelet::~PredictorNodelet() = default;
+
+PredictorNodelet::~PredictorNodelet() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  wake_.notify_all();
+  if (prediction_thread_.joinable()) prediction_thread_.join();
+}
 
 void PredictorNodelet::onInit() {
   try {
@@ -63,6 +71,7 @@ void PredictorNodelet::onInit() {
     load_models(getPrivateNodeHandle());
     connect(getNodeHandle(), topics);
     start_diagnostics(getNodeHandle(), getPrivateNodeHandle());
+    prediction_thread_ = std::thread(&PredictorNodelet::prediction_loop, this);
   } catch (const std::exception& e) {
     NODELET_FATAL("gohome predictor cannot start: %s", e.what());
     throw;
@@ -192,6 +201,7 @@ void PredictorNodelet::reject(const std::string& cause, const std::string& text)
 }
 
 void PredictorNodelet::on_map(const gohome::LaneletMap::ConstPtr& msg) {
+  std::lock_guard<std::mutex> predicting(predict_mutex_);  // waits for a running prediction
   std::lock_guard<std::mutex> lock(mutex_);
   const std::string& frame = msg->header.frame_id;
   if (frame.empty()) {
@@ -242,7 +252,7 @@ void PredictorNodelet::on_map(const gohome::LaneletMap::ConstPtr& msg) {
   map_source_ = msg->source;
   map_lanelets_ = msg->lanelets.size();
   current_targets_.clear();
-  pending_ = false;
+  pending_ = want_prediction_ = false;
   have_map_ = true;
 }
 
@@ -365,22 +375,66 @@ void PredictorNodelet::on_tracks(const gohome::TrackedObjectArray::ConstPtr& msg
   }
   last_stamp_ = stamp;
   pending_ = true;
-  if (predict_rate_ <= 0) predict_and_publish();
+  ++used_since_prediction_;
+  if (predict_rate_ <= 0) request_prediction();
 }
 
 void PredictorNodelet::on_timer(const ros::TimerEvent&) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (have_map_ && pending_) predict_and_publish();
+  if (have_map_ && pending_) request_prediction();
+}
+
+void PredictorNodelet::request_prediction() {
+  want_prediction_ = true;
+  wake_.notify_one();
+}
+
+void PredictorNodelet::prediction_loop() {
+  for (;;) {
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      wake_.wait(lock, [this] { return stopping_ || want_prediction_; });
+      if (stopping_) return;
+    }
+    std::lock_guard<std::mutex> predicting(predict_mutex_);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (stopping_) return;
+      if (!take_snapshot()) continue;
+    }
+    try {
+      predict_and_publish();
+    } catch (const std::exception& e) {  // publishing during shutdown, or a bug: keep serving
+      NODELET_ERROR("prediction failed, nothing published: %s", e.what());
+    }
+  }
+}
+
+bool PredictorNodelet::take_snapshot() {
+  if (!want_prediction_ || !have_map_) return false;  // a map replaced since the request
+  want_prediction_ = pending_ = false;
+  if (predict_rate_ <= 0 && used_since_prediction_ > 1) counters_.superseded += used_since_prediction_ - 1;
+  used_since_prediction_ = 0;
+  snapshot_.agents = history_->agents();  // assignment: the buffers' capacity is kept
+  snapshot_.targets = current_targets_;
+  snapshot_.classification = classification_;
+  if (autoware_output_) {
+    snapshot_.objects_in_map = objects_in_map_;
+    snapshot_.uuids = uuids_;
+  }
+  snapshot_.stamp = last_stamp_;
+  snapshot_.t_now = history_->last_time();
+  return true;
 }
 
 std::vector<gohome::Prediction> PredictorNodelet::predict_targets(double t_now) {
-  const std::vector<gohome::Agent>& agents = history_->agents();
-  const size_t parts = std::min(helpers_.size() + 1, std::max<size_t>(1, current_targets_.size()));
-  if (parts == 1) return predictor_->predict(agents, t_now, current_targets_, options_, rejected_);
+  const std::vector<gohome::Agent>& agents = snapshot_.agents;
+  const std::vector<int64_t>& targets = snapshot_.targets;
+  const size_t parts = std::min(helpers_.size() + 1, std::max<size_t>(1, targets.size()));
+  if (parts == 1) return predictor_->predict(agents, t_now, targets, options_, rejected_);
   // Contiguous slices of the targets, one per Predictor; the calling thread takes the first.
   std::vector<std::vector<int64_t>> slices(parts);
-  for (size_t i = 0; i < current_targets_.size(); ++i)
-    slices[i * parts / current_targets_.size()].push_back(current_targets_[i]);
+  for (size_t i = 0; i < targets.size(); ++i) slices[i * parts / targets.size()].push_back(targets[i]);
   std::vector<std::future<std::vector<gohome::Prediction>>> others;
   for (size_t k = 1; k < parts; ++k)
     others.push_back(std::async(std::launch::async, [this, &agents, &slices, t_now, k] {
@@ -398,34 +452,39 @@ std::vector<gohome::Prediction> PredictorNodelet::predict_targets(double t_now) 
 }
 
 void PredictorNodelet::predict_and_publish() {
-  pending_ = false;
   const ros::WallTime start = ros::WallTime::now();
-  const double t_now = history_->last_time();
+  const double t_now = snapshot_.t_now;
   std::vector<gohome::Prediction> preds;
   // A dense heatmap per target costs; only when someone listens.
   options_.return_heatmap = publish_heatmap_ && heatmap_pub_.getNumSubscribers() > 0;
   try {
-    // Agents the core refuses are left out of the scene and named; the rest are served.
     preds = predict_targets(t_now);
-    for (const gohome::Rejection& r : rejected_)
-      reject(gohome::to_string(r.cause), "object " + gohome::to_string(r) + ": not used in this prediction");
   } catch (const gohome::InputError& e) {
+    std::lock_guard<std::mutex> lock(mutex_);
     warn_once(std::string("predict:") + e.what(),
               std::string("prediction skipped, nothing published: ") + e.what());
     return;
-  } catch (const std::exception& e) {
-    NODELET_ERROR("prediction failed, nothing published: %s", e.what());
-    return;
+  }
+  bool lcm_failed = false;
+  {
+    // Agents the core refuses are left out of the scene and named; the rest are served.
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const gohome::Rejection& r : rejected_)
+      reject(gohome::to_string(r.cause), "object " + gohome::to_string(r) + ": not used in this prediction");
   }
   gohome::PredictionArray out;
   // The message's own stamp, not ros::Time(t_now): a double loses the nanoseconds.
-  to_msg(preds, predictor_->config().dt, last_stamp_, map_frame_,
-         [this](int64_t id) { return classification_[id]; }, out);
+  const auto& classes = snapshot_.classification;
+  to_msg(preds, predictor_->config().dt, snapshot_.stamp, map_frame_,
+         [&classes](int64_t id) {
+           const auto it = classes.find(id);
+           return it == classes.end() ? gohome::AgentClass::Unknown : it->second;
+         }, out);
   out.header.seq = seq_++;  // roscpp numbers a publisher's messages from 0 the same way
   predictions_pub_.publish(out);
-  if (lcm_ && !lcm_->publish(out))
-    warn_once("lcm:publish", "LCM publish on channel " + lcm_->channel() + " failed");
-  if (autoware_output_) autoware_pub_.publish(to_autoware(out, predictor_->config().dt, objects_in_map_, uuids_));
+  if (lcm_ && !lcm_->publish(out)) lcm_failed = true;
+  if (autoware_output_)
+    autoware_pub_.publish(to_autoware(out, predictor_->config().dt, snapshot_.objects_in_map, snapshot_.uuids));
   if (publish_markers_) markers_pub_.publish(to_markers(out, marker_lifetime_));
   if (publish_heatmap_) {
     for (const auto& p : preds) {
@@ -438,6 +497,8 @@ void PredictorNodelet::predict_and_publish() {
   ms.data = (ros::WallTime::now() - start).toSec() * 1e3;
   time_pub_.publish(ms);
 
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (lcm_failed) warn_once("lcm:publish", "LCM publish on channel " + lcm_->channel() + " failed");
   ++counters_.predictions;
   counters_.targets += preds.size();
   for (const auto& p : preds) counters_.fallbacks += p.fallback;
@@ -478,6 +539,8 @@ void PredictorNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& sta
   status.addf("latency p99 [ms]", "%.2f", p99);
   status.addf("fallback share", "%.3f", fallback_share);
   status.add("targets predicted (total)", c.targets);
+  // Not a fault: while a prediction runs, newer messages are stored and only the newest is predicted.
+  status.add("tracks stored, not predicted (total)", c.superseded);
   for (const auto& [cause, n] : c.rejected) status.add("rejected (total): " + cause, n);
 
   if (!have_map_) {
