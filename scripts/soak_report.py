@@ -21,37 +21,36 @@ import numpy as np
 RSS_LIMIT = 0.05
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("prefix")
-    ap.add_argument("--log", type=Path, help="the roslaunch log, searched for crashes")
-    ap.add_argument("--warmup", type=float, default=60.0, help="seconds before the RSS baseline (default 60)")
-    args = ap.parse_args(argv)
-    prefix = Path(args.prefix)
+def read_run(prefix: Path):
+    """The driver's summary, and its CSV rows as {kind: [(wall_s, value), ...]}."""
     summary = json.loads(prefix.with_suffix(".json").read_text())
     rows = {}
     with open(prefix.with_suffix(".csv")) as f:
         for r in csv.DictReader(f):
             rows.setdefault(r["kind"], []).append((float(r["wall_s"]), float(r["value"])))
-    arr = {k: np.array(v) for k, v in rows.items()}
-    period_ms = 1000.0 / float(summary["rate_hz"])
+    return summary, rows
 
-    rss = arr.get("rss_mib", np.zeros((0, 2)))
-    t_end = float(summary["duration_s"])
-    base = rss[(rss[:, 0] >= args.warmup) & (rss[:, 0] < args.warmup + 60)][:, 1] if len(rss) else []
+
+def rss_growth(rss, warmup, t_end):
+    """Mean RSS of the minute after the warm-up, of the last tenth of the run, and the growth."""
+    base = rss[(rss[:, 0] >= warmup) & (rss[:, 0] < warmup + 60)][:, 1] if len(rss) else []
     tail = rss[rss[:, 0] >= 0.9 * t_end][:, 1] if len(rss) else []
     growth = float(np.mean(tail) / np.mean(base) - 1) if len(base) and len(tail) else float("nan")
+    return base, tail, growth
+
+
+def figures(summary, arr, base, tail, growth, died):
+    """The report's markdown lines."""
+    period_ms = 1000.0 / float(summary["rate_hz"])
+    t_end = float(summary["duration_s"])
     lat = arr.get("latency_ms", np.zeros((0, 2)))[:, 1]
     proc = arr.get("processing_ms", np.zeros((0, 2)))[:, 1]
-    died = 0
-    if args.log and args.log.exists():
-        died = sum("process has died" in line for line in args.log.read_text(errors="replace").splitlines())
-    crashed = died > 0 or not summary.get("predictor_alive", False) or summary.get("predictor_gone", 0)
 
     def pct(a, q):
         return f"{np.percentile(a, q):.1f}" if len(a) else "n/a"
 
     diag = summary.get("last_diagnostics", {})
+    stored = diag.get("values", {}).get("tracks stored, not predicted (total)")
     lines = [
         f"Soak run: {t_end / 60:.1f} min at {summary['rate_hz']:.0f} Hz; "
         + "; ".join(f"{r['name']}: {r['copies']} copies, {r['mean_objects']:.0f} objects per message"
@@ -68,6 +67,10 @@ def main(argv=None) -> int:
         f"| processing time per cycle p50 / p99 [ms] | {pct(proc, 50)} / {pct(proc, 99)} |",
         f"| tracks messages sent / answered / not answered | {summary['sent']} / {summary['answered']} / "
         f"{summary.get('unanswered', summary['sent'] - summary['answered'])} |",
+    ]
+    if stored is not None:  # the nodelet's own count: stored in the histories, a newer one predicted
+        lines.append(f"| of those not answered: stored, a newer one predicted (nodelet's count) | {stored} |")
+    lines += [
         f"| of which sent during TF gaps | {summary['tf_gap_messages']} |",
         f"| bad messages sent / answered without their bad objects | {summary['bad_sent']} / "
         f"{summary.get('bad_answered', 0)} |",
@@ -78,10 +81,11 @@ def main(argv=None) -> int:
         lines += ["", f"Last /diagnostics status of `{diag.get('name')}`: level {diag.get('level')}, "
                   f"\"{diag.get('message')}\"", ""]
         lines += [f"- {k}: {v}" for k, v in diag.get("values", {}).items()]
-    text = "\n".join(lines) + "\n"
-    prefix.with_suffix(".md").write_text(text)
-    print(text)
+    return lines
 
+
+def plot(path, rss, arr, rows, period_ms):
+    """RSS over time above; end-to-end latency, the period and the run's events below."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -103,8 +107,29 @@ def main(argv=None) -> int:
     ax2.legend(loc="upper right", fontsize=8)
     ax2.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(prefix.with_suffix(".png"), dpi=100)
+    fig.savefig(path, dpi=100)
 
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("prefix")
+    ap.add_argument("--log", type=Path, help="the roslaunch log, searched for crashes")
+    ap.add_argument("--warmup", type=float, default=60.0, help="seconds before the RSS baseline (default 60)")
+    args = ap.parse_args(argv)
+    prefix = Path(args.prefix)
+    summary, rows = read_run(prefix)
+    arr = {k: np.array(v) for k, v in rows.items()}
+    rss = arr.get("rss_mib", np.zeros((0, 2)))
+    base, tail, growth = rss_growth(rss, args.warmup, float(summary["duration_s"]))
+    died = 0
+    if args.log and args.log.exists():
+        died = sum("process has died" in line for line in args.log.read_text(errors="replace").splitlines())
+    crashed = died > 0 or not summary.get("predictor_alive", False) or summary.get("predictor_gone", 0)
+    text = "\n".join(figures(summary, arr, base, tail, growth, died)) + "\n"
+    prefix.with_suffix(".md").write_text(text)
+    print(text)
+    plot(prefix.with_suffix(".png"), rss, arr, rows, 1000.0 / float(summary["rate_hz"]))
+    lat = arr.get("latency_ms", np.zeros((0, 2)))
     failed = crashed or not len(lat) or not growth < RSS_LIMIT
     return 1 if failed else 0
 
