@@ -132,88 +132,107 @@ void usage() {
       "  --help\n");
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+struct ScalingArgs {
   int reps = 5;
   unsigned seed = 1;
-  std::string csv_path, sweeps_arg = "lanes,agents,topk,range";
+  std::string csv_path, sweeps = "lanes,agents,topk,range";
+};
+
+// false: --help was given (usage printed).
+bool parse_args(int argc, char** argv, ScalingArgs& a) {
   cli::Args args("bench_scaling", argc, argv);
   while (args.next()) {
     if (args.help()) {
       usage();
-      return 0;
+      return false;
     } else if (args.flag() == "--reps") {
-      reps = static_cast<int>(args.integer(1, 1000000));
+      a.reps = static_cast<int>(args.integer(1, 1000000));
     } else if (args.flag() == "--seed") {
-      seed = static_cast<unsigned>(args.integer(0, 4294967295LL));
+      a.seed = static_cast<unsigned>(args.integer(0, 4294967295LL));
     } else if (args.flag() == "--sweeps") {
-      sweeps_arg = args.value();
+      a.sweeps = args.value();
     } else if (args.flag() == "--csv") {
-      csv_path = args.value();
+      a.csv_path = args.value();
     } else {
       args.unknown();
     }
   }
+  return true;
+}
+
+// The points of one sweep, each printed as it is measured.
+void run_sweep(const std::string& s, const ScalingArgs& a, std::vector<Point>& points) {
+  auto run = [&](const Point& p) {
+    std::printf("%-7s %8.0f  lanes %6.1f  agents %5.1f  n %5zu  median %9.1f us  p90 %9.1f us  RSS %7.1f MiB\n",
+                p.sweep.c_str(), p.value, p.lanes, p.agents, p.n, p.median_us, p.p90_us, p.rss);
+    std::fflush(stdout);
+    points.push_back(p);
+  };
+  if (s == "lanes") {
+    for (double range : {48.0, 64.0, 96.0, 128.0, 160.0, 192.0, 256.0}) {
+      ModelConfig cfg;
+      cfg.input_range = range;
+      cfg.max_lanes = 1024;
+      run(measure(s, range, cfg, 6, 6, 40, a.seed, a.reps));
+    }
+  } else if (s == "agents") {
+    for (int n : {2, 10, 50, 100, 200, 400}) {
+      ModelConfig cfg;
+      cfg.max_agents = 256;
+      run(measure(s, n, cfg, 3, 3, n, a.seed, a.reps));
+    }
+  } else if (s == "topk") {
+    for (int k : {5, 10, 20, 30, 40}) {
+      ModelConfig cfg;
+      cfg.top_k = k;
+      run(measure(s, k, cfg, 2, 1, 10, a.seed, a.reps));
+    }
+  } else {
+    for (double side : {192.0, 256.0, 320.0, 384.0}) {
+      ModelConfig cfg;
+      cfg.heatmap_rows = cfg.heatmap_cols = static_cast<int>(side / cfg.heatmap_resolution);
+      cfg.heatmap_origin_x = cfg.heatmap_origin_y = -side / 2;
+      run(measure(s, side, cfg, 2, 1, 10, a.seed, a.reps));
+    }
+  }
+}
+
+void write_csv(const std::string& path, const std::vector<Point>& points) {
+  std::ofstream out(path);
+  if (!out) throw InputError("--csv: cannot write " + path);
+  out << "sweep,value,lanes,agents,n,median_us,p90_us,rss_mib\n";
+  for (const auto& p : points)
+    out << p.sweep << ',' << p.value << ',' << p.lanes << ',' << p.agents << ',' << p.n << ','
+        << p.median_us << ',' << p.p90_us << ',' << p.rss << '\n';
+}
+
+void run(const ScalingArgs& a) {
+  Eigen::setNbThreads(1);
+  const auto sweeps = split(a.sweeps);
+  for (const auto& s : sweeps)
+    if (s != "lanes" && s != "agents" && s != "topk" && s != "range")
+      throw InputError("--sweeps: unknown sweep '" + s + "' (lanes, agents, topk, range)");
+  std::printf("product kernel: %s; reps=%d, 1 thread; start RSS %.1f MiB\n",
+              kernels::isa_name(kernels::active_isa()), a.reps, rss_mib());
+  // First, in a fresh process: what one Predictor of the default config holds, with the
+  // paper-size map set and every buffer sized by its predictions (scene and weights file
+  // included, which are small beside the workspace).
+  const double rss_start = rss_mib();
+  const Point base = measure("default", 0, ModelConfig{}, 2, 1, 10, a.seed, a.reps);
+  std::printf("default config, 2x1:10: median %.1f us; resident memory %.1f MiB with the Predictor "
+              "(+%.1f MiB over the process before it)\n", base.median_us, base.rss, base.rss - rss_start);
+  std::vector<Point> points{base};
+  for (const auto& s : sweeps) run_sweep(s, a, points);
+  if (!a.csv_path.empty()) write_csv(a.csv_path, points);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ScalingArgs args;
+  if (!parse_args(argc, argv, args)) return 0;
   try {
-    Eigen::setNbThreads(1);
-    const auto sweeps = split(sweeps_arg);
-    for (const auto& s : sweeps)
-      if (s != "lanes" && s != "agents" && s != "topk" && s != "range")
-        throw InputError("--sweeps: unknown sweep '" + s + "' (lanes, agents, topk, range)");
-    std::printf("product kernel: %s; reps=%d, 1 thread; start RSS %.1f MiB\n",
-                kernels::isa_name(kernels::active_isa()), reps, rss_mib());
-    // First, in a fresh process: what one Predictor of the default config holds, with the
-    // paper-size map set and every buffer sized by its predictions (scene and weights file
-    // included, which are small beside the workspace).
-    const double rss_start = rss_mib();
-    const Point base = measure("default", 0, ModelConfig{}, 2, 1, 10, seed, reps);
-    std::printf("default config, 2x1:10: median %.1f us; resident memory %.1f MiB with the Predictor "
-                "(+%.1f MiB over the process before it)\n", base.median_us, base.rss, base.rss - rss_start);
-    std::vector<Point> points{base};
-    auto run = [&](const Point& p) {
-      std::printf("%-7s %8.0f  lanes %6.1f  agents %5.1f  n %5zu  median %9.1f us  p90 %9.1f us  RSS %7.1f MiB\n",
-                  p.sweep.c_str(), p.value, p.lanes, p.agents, p.n, p.median_us, p.p90_us, p.rss);
-      std::fflush(stdout);
-      points.push_back(p);
-    };
-    for (const auto& s : sweeps) {
-      if (s == "lanes") {
-        for (double range : {48.0, 64.0, 96.0, 128.0, 160.0, 192.0, 256.0}) {
-          ModelConfig cfg;
-          cfg.input_range = range;
-          cfg.max_lanes = 1024;
-          run(measure(s, range, cfg, 6, 6, 40, seed, reps));
-        }
-      } else if (s == "agents") {
-        for (int n : {2, 10, 50, 100, 200, 400}) {
-          ModelConfig cfg;
-          cfg.max_agents = 256;
-          run(measure(s, n, cfg, 3, 3, n, seed, reps));
-        }
-      } else if (s == "topk") {
-        for (int k : {5, 10, 20, 30, 40}) {
-          ModelConfig cfg;
-          cfg.top_k = k;
-          run(measure(s, k, cfg, 2, 1, 10, seed, reps));
-        }
-      } else {
-        for (double side : {192.0, 256.0, 320.0, 384.0}) {
-          ModelConfig cfg;
-          cfg.heatmap_rows = cfg.heatmap_cols = static_cast<int>(side / cfg.heatmap_resolution);
-          cfg.heatmap_origin_x = cfg.heatmap_origin_y = -side / 2;
-          run(measure(s, side, cfg, 2, 1, 10, seed, reps));
-        }
-      }
-    }
-    if (!csv_path.empty()) {
-      std::ofstream out(csv_path);
-      if (!out) throw InputError("--csv: cannot write " + csv_path);
-      out << "sweep,value,lanes,agents,n,median_us,p90_us,rss_mib\n";
-      for (const auto& p : points)
-        out << p.sweep << ',' << p.value << ',' << p.lanes << ',' << p.agents << ',' << p.n << ','
-            << p.median_us << ',' << p.p90_us << ',' << p.rss << '\n';
-    }
+    run(args);
   } catch (const InputError& e) {
     std::fprintf(stderr, "bench_scaling: %s\n", e.what());
     return 2;
