@@ -221,11 +221,11 @@ class PredictorInputs:
     """What a test drives a predictor with: latched /gohome/map, /gohome/tracks (of tracks_type)
     and a static transform map -> odom (x, y, yaw), sent at once."""
 
-    def __init__(self, odom=(0.0, 0.0, 0.0), tracks_type=TrackedObjectArray):
+    def __init__(self, odom=(0.0, 0.0, 0.0), tracks_type=TrackedObjectArray, tracks_queue=10):
         import tf2_ros
         from geometry_msgs.msg import TransformStamped
         self.map_pub = rospy.Publisher("/gohome/map", LaneletMap, queue_size=1, latch=True)
-        self.tracks_pub = rospy.Publisher("/gohome/tracks", tracks_type, queue_size=10)
+        self.tracks_pub = rospy.Publisher("/gohome/tracks", tracks_type, queue_size=tracks_queue)
         self.tf = tf2_ros.StaticTransformBroadcaster()
         t = TransformStamped()
         t.header.frame_id, t.child_frame_id = "map", "odom"

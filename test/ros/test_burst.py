@@ -37,7 +37,7 @@ def cars(k):
 class Burst(unittest.TestCase):
     def test_every_message_reaches_the_histories(self):
         rec = Recorder("/gohome/predictions", PredictionArray)
-        inputs = PredictorInputs()
+        inputs = PredictorInputs(tracks_queue=100)  # the publisher drops none of the burst
         self.assertTrue(wait_connections(inputs.tracks_pub), "the predictor should subscribe /gohome/tracks")
         inputs.map_pub.publish(straight_road_map(length=400.0))
         time.sleep(1.0)
@@ -49,8 +49,9 @@ class Burst(unittest.TestCase):
         last_burst = rec.wait_stamp(burst[-1], timeout=30.0)
         self.assertIsNotNone(last_burst, "no prediction of the burst's last message")
         answered = sum(1 for s in burst if rec.with_stamp(s))
-        self.assertLess(answered, STEPS, "every burst message got its own prediction: the predictor "
-                        "kept up, so this run did not test a predictor that falls behind")
+        self.assertLess(answered, STEPS, "every burst message got its own prediction: either the "
+                        "predictor kept up (nothing was tested) or it predicted old messages one by "
+                        "one instead of the newest")
 
         lockstep = [now + rospy.Duration(100.0 + k * DT) for k in range(STEPS)]
         for k, stamp in enumerate(lockstep):
