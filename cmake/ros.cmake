@@ -50,7 +50,8 @@ add_custom_command(
   COMMENT "lcm-gen: C++ and Python types of lcm_types/gohome_predictions.lcm")
 add_custom_target(gohome_lcm_types ALL DEPENDS ${GOHOME_LCM_OUTPUTS})
 
-# ---- OpenCV (demo renderer): OpenCVConfig.cmake ships only in the full libopencv-dev (pitfall 4)
+# ---- OpenCV (demo renderer): found by hand, because Debian ships OpenCVConfig.cmake only in the
+# full libopencv-dev, and the package needs only the core, imgproc and imgcodecs parts
 find_path(OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4)
 find_library(OPENCV_CORE_LIBRARY opencv_core)
 find_library(OPENCV_IMGPROC_LIBRARY opencv_imgproc)

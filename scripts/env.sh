@@ -1,7 +1,7 @@
 # Source this file: `source scripts/env.sh`. Gives a shell where the built package,
 # `roslaunch gohome ...`, `rostest gohome ...` and the Python tools of .venv all work.
 #
-# The two Pythons pitfall: `python3` on this machine's PATH may be a pyenv shim (3.11.7), while
+# Two Pythons: `python3` on this machine's PATH may be a pyenv shim (3.11.7), while
 # Debian's ROS modules (rospy, roslaunch, catkin_pkg) live under /usr/bin/python3 (3.11.2).
 # catkin's CMake and `#!/usr/bin/env python3` ROS scripts then fail ("No module named
 # 'catkin_pkg'", "import rospy"). The fix used everywhere in this project: .venv is made from
