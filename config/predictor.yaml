@@ -37,6 +37,11 @@ max_lane_distance: 10.0
 # gets the physics fallback: a car parked off the lanes, which the lane-raster heatmap cannot
 # hold (m/s, >= 0; 0 = off). A negative or NaN value of either stops the start, naming it.
 parked_speed: 0.5
+# A target with fewer valid states than this in the model's history window (now, now - dt, ...)
+# gets the physics fallback: a track that has just appeared. On validation windows cut to 3
+# states the network did worse than the fallback, with 4 better. 1 = off; at most the model's
+# hist_steps (10 for the bundled model).
+min_history: 4
 
 # Repeated warnings of one cause (one object, one frame, ...) are logged at most every this many s.
 warn_throttle: 10.0

@@ -42,15 +42,24 @@ struct PredictOptions {
   // (raster_width / 2 of the model) uses the fallback: a car parked off the lanes, whose position
   // the heatmap (on the lane rasters only) cannot hold. 0 turns the rule off.
   double parked_speed = 0.5;
+  // A target with fewer valid states than this at t_now, t_now - dt, ... (the model's
+  // hist_steps times) uses the fallback: a track that has just appeared. The network learned
+  // from full histories; on validation windows cut to 3 states it did worse than the physics
+  // fallback, with 4 better (docs/architecture.md, "Fallback"). 1 turns the rule off; more than
+  // the model's hist_steps is an error.
+  int min_history = 4;
 
   // Throws InputError naming the first bad option (negative or NaN: a NaN would silently turn
   // its rule off). Predictor::predict calls it; hosts call it once at start-up too.
   void validate() const;
+  // The same, and the bounds that depend on the model (min_history <= hist_steps).
+  void validate(const ModelConfig& cfg) const;
 };
 
 // Per target: fallback (physics_fallback) when the target's class is not in config().classes,
 // the map is empty, the target is farther than max_lane_distance from every lane, it is parked
-// off the lanes (slower than parked_speed and beyond raster_width / 2 of every lane), no lane lies in
+// off the lanes (slower than parked_speed and beyond raster_width / 2 of every lane), it has fewer
+// than min_history states in the model's history window, no lane lies in
 // the input square, or the heatmap is empty; fallback_reason says which. Otherwise: featurize,
 // forward every model, ensemble the heatmaps (one model: its heatmap as is), sample K end points,
 // complete them with the FIRST model's trajectory MLP (the end points already carry the ensemble;

@@ -122,7 +122,7 @@ struct Predictor::Impl {
   }
 
   // Empty when the network can serve the target.
-  std::string fallback_reason(const Agent& agent, const AgentState& now,
+  std::string fallback_reason(const Agent& agent, const AgentState& now, double t_now,
                               const PredictOptions& options) const {
     const ModelConfig& cfg = models.front().config();
     const std::string cls = to_string(agent.cls);
@@ -136,6 +136,14 @@ struct Predictor::Impl {
     if (speed < options.parked_speed && d > reach)
       return "parked off the lanes: speed " + str(speed) + " m/s (parked_speed " + str(options.parked_speed) +
              "), nearest lane " + str(d) + " m away, beyond the lane rasters' " + str(reach) + " m";
+    if (options.min_history > 1) {
+      int states = 1;  // now
+      AgentState s;
+      for (int k = 1; k < cfg.hist_steps; ++k) states += featurizer.state_at(agent, t_now - k * cfg.dt, s);
+      if (states < options.min_history)
+        return "history of " + std::to_string(states) + " of " + std::to_string(cfg.hist_steps) +
+               " states (min_history " + std::to_string(options.min_history) + "): a track this new";
+    }
     return {};
   }
 
@@ -238,6 +246,15 @@ void PredictOptions::validate() const {
     throw InputError("PredictOptions: max_lane_distance must be >= 0, got " + std::to_string(max_lane_distance));
   if (!(parked_speed >= 0))
     throw InputError("PredictOptions: parked_speed must be >= 0, got " + std::to_string(parked_speed));
+  if (min_history < 1)
+    throw InputError("PredictOptions: min_history must be >= 1, got " + std::to_string(min_history));
+}
+
+void PredictOptions::validate(const ModelConfig& cfg) const {
+  validate();
+  if (min_history > cfg.hist_steps)
+    throw InputError("PredictOptions: min_history " + std::to_string(min_history) +
+                     " is more than the model's history of " + std::to_string(cfg.hist_steps) + " states");
 }
 
 std::vector<std::string> Predictor::set_map(const std::vector<Lanelet>& lanelets) {
@@ -264,7 +281,7 @@ std::vector<Prediction> Predictor::predict(const std::vector<Agent>& agents, dou
                                            const std::vector<int64_t>& target_ids,
                                            const PredictOptions& options,
                                            std::vector<Rejection>& rejected) {
-  options.validate();
+  options.validate(config());
   Impl& im = *impl_;
   rejected.clear();
   const size_t num_bad = [&] {
@@ -316,7 +333,7 @@ std::vector<Prediction> Predictor::predict(const std::vector<Agent>& agents, dou
     p.agent_id = id;
     p.frame = Pose2{now.x, now.y, now.yaw};
     p.modes.reserve(config().num_modes);
-    std::string reason = im.fallback_reason(scene[index], now, options);
+    std::string reason = im.fallback_reason(scene[index], now, t_now, options);
     if (reason.empty() && !im.run_network(scene, index, t_now, now, options, p, reason)) p.modes.clear();
     if (!reason.empty()) {
       p.fallback = true;

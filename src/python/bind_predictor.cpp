@@ -19,7 +19,10 @@ void bind_predictor(py::module_& m) {
       .def_readwrite("return_heatmap", &PredictOptions::return_heatmap)
       .def_readwrite("max_lane_distance", &PredictOptions::max_lane_distance)
       .def_readwrite("parked_speed", &PredictOptions::parked_speed)
-      .def("validate", &PredictOptions::validate);
+      .def_readwrite("min_history", &PredictOptions::min_history)
+      .def("validate", py::overload_cast<>(&PredictOptions::validate, py::const_))
+      .def("validate", py::overload_cast<const ModelConfig&>(&PredictOptions::validate, py::const_),
+           py::arg("config"));
   py::class_<Trajectory>(m, "Trajectory")
       .def_property_readonly("points", [](const Trajectory& t) { return matrix_to_np(t.points); })
       .def_readonly("probability", &Trajectory::probability);

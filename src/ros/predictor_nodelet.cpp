@@ -107,6 +107,7 @@ PredictorNodelet::Topics PredictorNodelet::read_parameters(const ros::NodeHandle
   if (!(diagnostic_period_ > 0)) throw std::runtime_error("parameter ~diagnostic_period must be > 0");
   options_.max_lane_distance = require<double>(pnh, "max_lane_distance");
   options_.parked_speed = require<double>(pnh, "parked_speed");
+  options_.min_history = require<int>(pnh, "min_history");
   options_.validate();  // once here, rather than rejecting every prediction later
   publish_markers_ = require<bool>(pnh, "publish_markers");
   marker_lifetime_ = require<double>(pnh, "marker_lifetime");
@@ -138,6 +139,7 @@ void PredictorNodelet::load_models(const ros::NodeHandle& pnh) {
     helpers_.push_back(std::make_unique<gohome::Predictor>(model_paths, ensemble_weights));
   helper_rejected_.resize(helpers_.size());
   const gohome::ModelConfig& cfg = predictor_->config();
+  options_.validate(cfg);  // min_history against the model's history
   history_ = std::make_unique<TrackHistory>(gohome::Featurizer::history_needed(cfg), track_timeout_);
   model_file_ = model_paths.front();
   model_config_hash_ = config_hash(cfg);

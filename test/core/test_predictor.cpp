@@ -1,6 +1,7 @@
 // Predictor end to end on synthetic scenes with random weights.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -243,6 +244,59 @@ TEST_F(PredictorTest, StationaryTargetOffTheLanesFallsBackAsParked) {
   PredictOptions off;
   off.parked_speed = 0.0;
   EXPECT_FALSE(predictor.predict(agents, kNow, {900001}, off)[0].fallback);
+}
+
+TEST_F(PredictorTest, NewTrackFallsBackUntilItHasMinHistoryStates) {
+  Predictor predictor({*weights_});
+  const ModelConfig& cfg = predictor.config();
+  predictor.set_map(scene_->lanelets);
+  const int64_t id = live_vehicles(predictor).front();
+  ASSERT_FALSE(predictor.predict(scene_->agents, kNow, {id})[0].fallback);
+  const PredictOptions defaults;
+  ASSERT_GT(defaults.min_history, 1);
+  // The same car, seen only for its last `keep` states (dt apart, as the scene samples them).
+  for (int keep = 1; keep <= cfg.hist_steps; ++keep) {
+    std::vector<Agent> agents = scene_->agents;
+    for (Agent& a : agents) {
+      if (a.id != id) continue;
+      a.history.erase(std::remove_if(a.history.begin(), a.history.end(),
+                                     [&](const AgentState& st) {
+                                       return st.t < kNow - (keep - 0.5) * cfg.dt || st.t > kNow + 1e-9;
+                                     }),
+                      a.history.end());
+      ASSERT_EQ(static_cast<int>(a.history.size()), keep);
+    }
+    SCOPED_TRACE("states kept: " + std::to_string(keep));
+    const Prediction p = predictor.predict(agents, kNow, {id})[0];
+    EXPECT_EQ(p.fallback, keep < defaults.min_history) << p.fallback_reason;
+    if (p.fallback)
+      EXPECT_NE(p.fallback_reason.find("history of " + std::to_string(keep) + " of "), std::string::npos)
+          << p.fallback_reason;
+    PredictOptions off;
+    off.min_history = 1;  // the rule off: the network serves even a single state
+    EXPECT_FALSE(predictor.predict(agents, kNow, {id}, off)[0].fallback);
+  }
+}
+
+TEST_F(PredictorTest, RejectsMinHistoryOutsideTheModelsHistory) {
+  Predictor predictor({*weights_});
+  predictor.set_map(scene_->lanelets);
+  const int64_t id = live_vehicles(predictor).front();
+  for (int bad : {0, -3, predictor.config().hist_steps + 1}) {
+    SCOPED_TRACE("min_history " + std::to_string(bad));
+    PredictOptions options;
+    options.min_history = bad;
+    EXPECT_THROW(options.validate(predictor.config()), InputError);
+    try {
+      predictor.predict(scene_->agents, kNow, {id}, options);
+      ADD_FAILURE() << "accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("min_history"), std::string::npos) << e.what();
+    }
+  }
+  PredictOptions all;
+  all.min_history = predictor.config().hist_steps;
+  EXPECT_NO_THROW(all.validate(predictor.config()));
 }
 
 TEST_F(PredictorTest, RejectsNegativeOrNanOptions) {

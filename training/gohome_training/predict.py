@@ -130,7 +130,7 @@ class TorchBackend:
     the bindings: a target without lanes around it gets the core's physics fallback (counted as a
     fallback), modes the heatmap's mass cannot fill are padded with physics modes at probability
     0, and the target frame goes back to the world with the core's Pose2. The C++ Predictor's
-    other fallback rules (max_lane_distance, parked_speed) are not applied: this backend is the
+    other fallback rules (max_lane_distance, parked_speed, min_history) are not applied: this backend is the
     network's reference, so on such targets the two backends differ by design."""
 
     def __init__(self, weights: Sequence[Path], ensemble_weights: Sequence[float]):
