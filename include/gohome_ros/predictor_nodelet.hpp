@@ -130,7 +130,6 @@ class PredictorNodelet : public nodelet::Nodelet {
   std::unordered_map<int64_t, int> seen_in_message_;  // object id -> count, reused per message
   std::vector<gohome::Rejection> rejected_;       // of the last prediction, reused
   ros::Time last_stamp_;                           // of the last tracks message used
-  bool pending_ = false;                           // tracks arrived since the last prediction
   uint32_t seq_ = 0;
   std::unordered_map<std::string, ros::WallTime> last_warning_;
 

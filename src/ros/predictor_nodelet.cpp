@@ -254,7 +254,8 @@ void PredictorNodelet::on_map(const gohome::LaneletMap::ConstPtr& msg) {
   map_source_ = msg->source;
   map_lanelets_ = msg->lanelets.size();
   current_targets_.clear();
-  pending_ = want_prediction_ = false;
+  want_prediction_ = false;
+  used_since_prediction_ = 0;  // no prediction until tracks come on the new map
   have_map_ = true;
 }
 
@@ -376,14 +377,13 @@ void PredictorNodelet::on_tracks(const gohome::TrackedObjectArray::ConstPtr& msg
       current_targets_.push_back(obj.id);
   }
   last_stamp_ = stamp;
-  pending_ = true;
   ++used_since_prediction_;
   if (predict_rate_ <= 0) request_prediction();
 }
 
 void PredictorNodelet::on_timer(const ros::TimerEvent&) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (have_map_ && pending_) request_prediction();
+  if (have_map_ && used_since_prediction_ > 0) request_prediction();
 }
 
 void PredictorNodelet::request_prediction() {
@@ -414,7 +414,7 @@ void PredictorNodelet::prediction_loop() {
 
 bool PredictorNodelet::take_snapshot() {
   if (!want_prediction_ || !have_map_) return false;  // a map replaced since the request
-  want_prediction_ = pending_ = false;
+  want_prediction_ = false;
   if (predict_rate_ <= 0 && used_since_prediction_ > 1) counters_.superseded += used_since_prediction_ - 1;
   used_since_prediction_ = 0;
   snapshot_.agents = history_->agents();  // assignment: the buffers' capacity is kept
