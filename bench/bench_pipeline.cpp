@@ -316,14 +316,5 @@ void run(BenchArgs a) {
 int main(int argc, char** argv) {
   BenchArgs args;
   if (!parse_args(argc, argv, args)) return 0;
-  try {
-    run(args);
-  } catch (const InputError& e) {  // a bad option value: the usage error status, as cli.hpp's
-    std::fprintf(stderr, "bench_pipeline: %s\n", e.what());
-    return 2;
-  } catch (const Error& e) {
-    std::fprintf(stderr, "bench_pipeline: %s\n", e.what());
-    return 1;
-  }
-  return 0;
+  return cli::run_main("bench_pipeline", [&] { run(args); });
 }

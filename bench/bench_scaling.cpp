@@ -231,14 +231,5 @@ void run(const ScalingArgs& a) {
 int main(int argc, char** argv) {
   ScalingArgs args;
   if (!parse_args(argc, argv, args)) return 0;
-  try {
-    run(args);
-  } catch (const InputError& e) {
-    std::fprintf(stderr, "bench_scaling: %s\n", e.what());
-    return 2;
-  } catch (const Error& e) {
-    std::fprintf(stderr, "bench_scaling: %s\n", e.what());
-    return 1;
-  }
-  return 0;
+  return cli::run_main("bench_scaling", [&] { run(args); });
 }

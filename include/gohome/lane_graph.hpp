@@ -21,6 +21,20 @@ inline constexpr double kMaxLaneWidth = 100.0;
 
 enum Relation : int { kPred = 0, kSucc = 1, kLeft = 2, kRight = 3 };
 
+// The centerline of a lanelet given by its bounds: the mean of both, each resampled to the same
+// number of points evenly in arc length (the larger of their point counts and one point every
+// 0.5 m of the longer bound), and the mean distance between the paired points as its width.
+// LaneGraph::build uses it for a lanelet without a centerline, and the dataset readers through
+// the bindings, so that a map read for training and one received by the nodelet agree.
+// A bound with fewer than 2 distinct points or a non-finite coordinate gives an empty centerline
+// (LaneGraph::build then names the bound's fault); one longer than kMaxLaneletLength is not
+// resampled by its length (LaneGraph::build skips that lanelet).
+struct BoundsCenterline {
+  Polyline centerline;
+  double width = 0.0;
+};
+BoundsCenterline centerline_from_bounds(const Polyline& left, const Polyline& right);
+
 struct LanePiece {
   int64_t lanelet_id = 0;      // source lanelet
   int piece_index = 0;         // 0..num_pieces-1 along the source lanelet

@@ -129,6 +129,37 @@ bool point_in_polygon(const Polyline& poly, const Vec2& p) {
   return inside;
 }
 
+bool all_finite(const Polyline& line) {
+  return std::all_of(line.begin(), line.end(), [](const Vec2& p) { return p.allFinite(); });
+}
+
+}  // namespace
+
+BoundsCenterline centerline_from_bounds(const Polyline& left_bound, const Polyline& right_bound) {
+  BoundsCenterline out;
+  if (!all_finite(left_bound) || !all_finite(right_bound)) return out;
+  ArcLengthPath left, right;
+  left.assign(left_bound);
+  right.assign(right_bound);
+  if (left.size() < 2 || right.size() < 2) return out;
+  const double ll = left.length(), lr = right.length();
+  size_t n = std::max(left_bound.size(), right_bound.size());
+  if (std::max(ll, lr) <= kMaxLaneletLength)
+    n = std::max(n, static_cast<size_t>(std::ceil(std::max(ll, lr) / kBoundSpacing)) + 1);
+  out.centerline.reserve(n);
+  double width_sum = 0.0;
+  for (size_t k = 0; k < n; ++k) {
+    const double u = static_cast<double>(k) / static_cast<double>(n - 1);
+    const Vec2 a = left.point(u * ll), b = right.point(u * lr);
+    out.centerline.push_back(0.5 * (a + b));
+    width_sum += (a - b).norm();
+  }
+  out.width = width_sum / static_cast<double>(n);
+  return out;
+}
+
+namespace {
+
 // One usable lanelet.
 struct LaneletGeom {
   const Lanelet* src = nullptr;
@@ -162,15 +193,7 @@ std::string prepare(const Lanelet& l, LaneletGeom& g) {
   if (l.centerline.size() >= 2) {
     g.center.assign(l.centerline);
   } else if (g.has_bounds) {
-    // Mean of the bounds, both resampled to the same number of points evenly in arc length.
-    const double ll = g.left.length(), lr = g.right.length();
-    const size_t n = std::max({l.left_bound.size(), l.right_bound.size(),
-                               static_cast<size_t>(std::ceil(std::max(ll, lr) / kBoundSpacing)) + 1});
-    g.center.clear();
-    for (size_t k = 0; k < n; ++k) {
-      const double u = static_cast<double>(k) / static_cast<double>(n - 1);
-      g.center.push(0.5 * (g.left.point(u * ll) + g.right.point(u * lr)));
-    }
+    g.center.assign(centerline_from_bounds(l.left_bound, l.right_bound).centerline);
   } else {
     return "fewer than 2 centerline points and no usable left/right bounds";
   }

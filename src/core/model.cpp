@@ -251,64 +251,39 @@ void Model::rank(const Features& f, Workspace& ws) const {
   s.ranked_lanes = L;
 }
 
-void Model::heatmap(const RasterCells& cells, Workspace& ws) const {
-  if (!ws.scratch || ws.scratch->key != workspace_key(cfg_) || !ws.scratch->ranked)
-    throw InputError("model heatmap: the workspace holds no rank() of this model");
-  const Impl& m = *impl_;
-  Workspace::Scratch& s = *ws.scratch;
-  s.ranked = false;  // one heatmap per rank: a second call would mix in stale rows
-  const int Rc = cfg_.raster_channels, h = cfg_.raster_rows(), w = cfg_.raster_cols();
+namespace {
+
+// Step 10 of heatmap(): Rf[i, a, b] = ReLU(long_i[a] + lat_i[b]) for the k top lanes, written to
+// cell_feats and to the first Rc columns of the cell head's input at once. Rc = 8 (the default)
+// as a compile-time width so that the channel loop is one vector operation.
+template <int kFixedRc>
+void raster_features(const RowMatrixXf& rlong, const RowMatrixXf& rlat, int k, int h, int w, int Rc,
+                     RowMatrixXf& cell_feats, RowMatrixXf& cell_in) {
+  const int rc = kFixedRc ? kFixedRc : Rc;
   const int hw = h * w;
-  const int k = static_cast<int>(ws.top_lanes.size());
-  auto g2 = ws.graph2.topRows(s.ranked_lanes);
-
-  const HeatmapGeometry& geo = m.geometry;
-  ws.heatmap.reset(geo);
-  if (k == 0) return;
-  const int n = k * hw;
-  if (cells.num_lanes != k || cells.geom.rows() < n || static_cast<int>(cells.pixel.size()) < n)
-    throw InputError("model heatmap: raster cells of " + std::to_string(cells.num_lanes) +
-                     " lanes (" + std::to_string(cells.pixel.size()) + " cells) for " +
-                     std::to_string(k) + " top lanes of " + std::to_string(hw) + " cells each");
-
-  // 10. raster features Rf[i, a, b] = ReLU(long_i[a] + lat_i[b])
-  auto top_enc = s.top_enc.topRows(k);
-  for (int i = 0; i < k; ++i) top_enc.row(i) = g2.row(ws.top_lanes[i]);
-  auto rlong = s.raster_long.topRows(k);
-  auto rlat = s.raster_lat.topRows(k);
-  nn::gemm_packed(top_enc, m.raster_long_packed, m.raster_long.bias.data(), rlong);
-  nn::gemm_packed(top_enc, m.raster_lat_packed, m.raster_lat.bias.data(), rlat);
-  using ConstRcVec = Eigen::Map<const Eigen::RowVectorXf>;
-  const int in_dim = 2 * Rc + kCellGeomDim;
-  auto cell_in = s.cell_in.topRows(n);
-  // Written to cell_feats and to the cell head's input at once; Rc = 8 (the default) as a
-  // compile-time width so that the channel loop is one vector operation.
-  auto raster_features = [&](auto fixed_rc) {
-    const int rc = fixed_rc() ? fixed_rc() : Rc;
-    for (int i = 0; i < k; ++i) {
-      const float* lat = &rlat(i, 0);
-      for (int a = 0; a < h; ++a) {
-        const float* lon = &rlong(i, a * rc);
-        for (int b = 0; b < w; ++b) {
-          const int cell = i * hw + a * w + b;
-          float* feat = &ws.cell_feats(cell, 0);
-          float* in = &cell_in(cell, 0);
-          for (int c = 0; c < rc; ++c) in[c] = feat[c] = std::max(0.0f, lon[c] + lat[b * rc + c]);
-        }
+  for (int i = 0; i < k; ++i) {
+    const float* lat = &rlat(i, 0);
+    for (int a = 0; a < h; ++a) {
+      const float* lon = &rlong(i, a * rc);
+      for (int b = 0; b < w; ++b) {
+        const int cell = i * hw + a * w + b;
+        float* feat = &cell_feats(cell, 0);
+        float* in = &cell_in(cell, 0);
+        for (int c = 0; c < rc; ++c) in[c] = feat[c] = std::max(0.0f, lon[c] + lat[b * rc + c]);
       }
     }
-  };
-  if (Rc == 8)
-    raster_features(std::integral_constant<int, 8>{});
-  else
-    raster_features(std::integral_constant<int, 0>{});
+  }
+}
 
-  // 11. image connection: mean per pixel, [mean, count] -> image_proj -> ReLU, back to cells
-  const int32_t* pixel = cells.pixel.data();
-  s.image.reset(geo.rows * geo.cols, Rc);
-  s.image.scatter_add(pixel, ws.cell_feats.data(), n, Rc);
+// Step 11: the image connection. The mean R_features of each pixel and its cell count go through
+// image_proj and ReLU (I2), which is gathered back to columns [Rc, 2Rc) of each cell's row of
+// cell_in. s.image keeps the pixels' cell counts and touched list for step 13.
+void image_connection(const int32_t* pixel, int n, int image_pixels, int Rc, const nn::PackedMatrix& proj,
+                      const float* proj_bias, const RowMatrixXf& cell_feats, Workspace::Scratch& s) {
+  using ConstRcVec = Eigen::Map<const Eigen::RowVectorXf>;
+  s.image.reset(image_pixels, Rc);
+  s.image.scatter_add(pixel, cell_feats.data(), n, Rc);
   s.image.finalize_mean();
-  const auto& touched = s.image.touched();  // ascending
   // Pixel rows in the image's slot order: its storage is contiguous in that order.
   const int T = s.image.num_slots();
   for (int t = 0; t < T; ++t) {
@@ -317,11 +292,59 @@ void Model::heatmap(const RasterCells& cells, Workspace& ws) const {
   }
   // I2 replaces the means in the image's storage (slot-major rows of Rc).
   Eigen::Map<RowMatrixXf> image_rows(s.image.slot_data(0), T, Rc);
-  nn::gemm_packed(s.pixel_in.topRows(T), m.image_proj_packed, m.image_proj.bias.data(), image_rows,
-                  false, /*relu=*/true);
-  s.image.gather(pixel, n, cell_in.data() + Rc, in_dim);
+  nn::gemm_packed(s.pixel_in.topRows(T), proj, proj_bias, image_rows, false, /*relu=*/true);
+  s.image.gather(pixel, n, s.cell_in.data() + Rc, static_cast<int>(s.cell_in.cols()));
+}
+
+// Step 13: the heatmap is the mean cell probability per pixel, over the cells and pixels of
+// step 11, whose touched list and counts serve again.
+void mean_per_pixel(const int32_t* pixel, int n, const RowMatrixXf& cell_prob, const SparseImage& image,
+                    Heatmap& heatmap) {
+  float* values = heatmap.values.data();
+  for (int i = 0; i < n; ++i)
+    if (pixel[i] >= 0) values[pixel[i]] += cell_prob(i, 0);
+  const auto& touched = image.touched();  // ascending
+  for (int p : touched) values[p] *= 1.0f / image.count(p);
+  heatmap.support.assign(touched.begin(), touched.end());
+}
+
+}  // namespace
+
+void Model::heatmap(const RasterCells& cells, Workspace& ws) const {
+  if (!ws.scratch || ws.scratch->key != workspace_key(cfg_) || !ws.scratch->ranked)
+    throw InputError("model heatmap: the workspace holds no rank() of this model");
+  const Impl& m = *impl_;
+  Workspace::Scratch& s = *ws.scratch;
+  s.ranked = false;  // one heatmap per rank: a second call would mix in stale rows
+  const int Rc = cfg_.raster_channels, h = cfg_.raster_rows(), w = cfg_.raster_cols();
+  const int k = static_cast<int>(ws.top_lanes.size());
+  ws.heatmap.reset(m.geometry);
+  if (k == 0) return;
+  const int n = k * h * w;
+  if (cells.num_lanes != k || cells.geom.rows() < n || static_cast<int>(cells.pixel.size()) < n)
+    throw InputError("model heatmap: raster cells of " + std::to_string(cells.num_lanes) +
+                     " lanes (" + std::to_string(cells.pixel.size()) + " cells) for " +
+                     std::to_string(k) + " top lanes of " + std::to_string(h * w) + " cells each");
+
+  // 10. raster features from the top lanes' encodings
+  auto top_enc = s.top_enc.topRows(k);
+  for (int i = 0; i < k; ++i) top_enc.row(i) = ws.graph2.row(ws.top_lanes[i]);
+  auto rlong = s.raster_long.topRows(k);
+  auto rlat = s.raster_lat.topRows(k);
+  nn::gemm_packed(top_enc, m.raster_long_packed, m.raster_long.bias.data(), rlong);
+  nn::gemm_packed(top_enc, m.raster_lat_packed, m.raster_lat.bias.data(), rlat);
+  if (Rc == 8)
+    raster_features<8>(s.raster_long, s.raster_lat, k, h, w, Rc, ws.cell_feats, s.cell_in);
+  else
+    raster_features<0>(s.raster_long, s.raster_lat, k, h, w, Rc, ws.cell_feats, s.cell_in);
+
+  // 11. image connection
+  const int32_t* pixel = cells.pixel.data();
+  image_connection(pixel, n, m.geometry.rows * m.geometry.cols, Rc, m.image_proj_packed,
+                   m.image_proj.bias.data(), ws.cell_feats, s);
 
   // 12. cell head on [Rf, I2 at the cell's pixel, cell_geom]
+  auto cell_in = s.cell_in.topRows(n);
   cell_in.rightCols(kCellGeomDim) = cells.geom.topRows(n);
   auto hidden = s.cell_hidden.topRows(n);
   nn::gemm_packed(cell_in, m.cell_hidden_packed, m.cell_hidden.bias.data(), hidden, false,
@@ -330,13 +353,8 @@ void Model::heatmap(const RasterCells& cells, Workspace& ws) const {
   m.cell_out.apply(hidden, prob);
   nn::sigmoid(prob);
 
-  // 13. heatmap: mean cell probability per pixel. The cells and pixels are those of step 11,
-  // so its touched list and counts serve again.
-  float* values = ws.heatmap.values.data();
-  for (int i = 0; i < n; ++i)
-    if (pixel[i] >= 0) values[pixel[i]] += ws.cell_prob(i, 0);
-  for (int p : touched) values[p] *= 1.0f / s.image.count(p);
-  ws.heatmap.support.assign(touched.begin(), touched.end());
+  // 13. heatmap
+  mean_per_pixel(pixel, n, ws.cell_prob, s.image, ws.heatmap);
 }
 
 void Model::complete(const Features& f, const std::vector<EndPoint>& ends, int n,

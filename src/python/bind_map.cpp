@@ -12,9 +12,17 @@ namespace gohome::python {
 
 using namespace gohome;
 
-void bind_map(py::module_& m) {
+namespace {
+
+// Centerlines from bounds, lane pieces and the lane graph.
+void bind_lane_graph(py::module_& m) {
   m.attr("MAX_LANELET_LENGTH") = kMaxLaneletLength;
-  // ---- lane graph ------------------------------------------------------------------------
+  m.def("centerline_from_bounds", [](const F64Array& left, const F64Array& right) {
+        const BoundsCenterline c = centerline_from_bounds(np_to_polyline(left, "left"), np_to_polyline(right, "right"));
+        return py::make_tuple(polyline_to_np(c.centerline), c.width);
+      }, py::arg("left"), py::arg("right"),
+      "(centerline (N, 2), mean width) of a lanelet given by its bounds; LaneGraph.build's rule. "
+      "Empty when a bound has fewer than 2 distinct points or a non-finite coordinate.");
   py::class_<LanePiece>(m, "LanePiece")
       .def_readonly("lanelet_id", &LanePiece::lanelet_id)
       .def_readonly("piece_index", &LanePiece::piece_index)
@@ -52,8 +60,10 @@ void bind_map(py::module_& m) {
       .def("distance_to_nearest_lane", [](const LaneGraph& g, double x, double y) {
         return g.distance_to_nearest_lane(Vec2(x, y));
       });
+}
 
-  // ---- features --------------------------------------------------------------------------
+// A window's model inputs and the raster cells of its lanes.
+void bind_features(py::module_& m) {
   py::class_<Features>(m, "Features")
       .def(py::init<>())
       .def_readonly("frame", &Features::frame)
@@ -89,7 +99,10 @@ void bind_map(py::module_& m) {
         return rows_to_np(c.geom, std::min<int>(rows, static_cast<int>(c.geom.rows())));
       }, "(num_lanes*raster_cells, 6)")
       .def_property_readonly("pixel", [](const RasterCells& c) { return vec_to_np(c.pixel); });
+}
 
+// The featurizer: a scene as model inputs.
+void bind_featurizer(py::module_& m) {
   py::class_<Featurizer>(m, "Featurizer")
       .def(py::init<const ModelConfig&>())
       .def_property_readonly("config", &Featurizer::config)
@@ -163,6 +176,14 @@ void bind_map(py::module_& m) {
         }
         return out;
       }, py::arg("agent"), py::arg("times"));
+}
+
+}  // namespace
+
+void bind_map(py::module_& m) {
+  bind_lane_graph(m);
+  bind_features(m);
+  bind_featurizer(m);
 }
 
 }  // namespace gohome::python

@@ -13,8 +13,10 @@ namespace gohome::python {
 
 using namespace gohome;
 
-void bind_model(py::module_& m) {
-  // ---- heatmap, sampler ------------------------------------------------------------------
+namespace {
+
+// Heatmap grids and heatmaps.
+void bind_heatmap(py::module_& m) {
   py::class_<HeatmapGeometry>(m, "HeatmapGeometry")
       .def(py::init<>())
       .def(py::init([](int rows, int cols, double resolution, double origin_x, double origin_y) {
@@ -70,7 +72,10 @@ void bind_model(py::module_& m) {
         std::vector<int64_t> v(h.support.begin(), h.support.end());
         return vec_to_np(v);
       });
+}
 
+// End points, the greedy sampler, ensembling and the active product kernel.
+void bind_sampler(py::module_& m) {
   py::class_<EndPoint>(m, "EndPoint")
       .def(py::init<>())
       .def(py::init([](double x, double y, double mass, double p) { return EndPoint{x, y, mass, p}; }),
@@ -98,8 +103,10 @@ void bind_model(py::module_& m) {
 
   m.def("product_kernel", [] { return std::string(kernels::isa_name(kernels::active_isa())); },
         "The packed-product kernel this process runs (generic, avx2 or avx512; GOHOME_KERNEL forces one).");
+}
 
-  // ---- weights, model --------------------------------------------------------------------
+// Weights files, workspaces and the network's steps.
+void bind_network(py::module_& m) {
   m.def("expected_tensors", [](const ModelConfig& cfg) {
     py::list out;
     for (const auto& s : expected_tensors(cfg)) out.append(py::make_tuple(s.name, s.shape));
@@ -162,6 +169,14 @@ void bind_model(py::module_& m) {
         for (size_t i = 0; i < ends.size() && i < out.size(); ++i) l.append(matrix_to_np(out[i]));
         return l;
       }, py::arg("features"), py::arg("ends"), "(future_steps, 2) target-frame points per end point");
+}
+
+}  // namespace
+
+void bind_model(py::module_& m) {
+  bind_heatmap(m);
+  bind_sampler(m);
+  bind_network(m);
 }
 
 }  // namespace gohome::python

@@ -12,8 +12,10 @@ namespace gohome::python {
 
 using namespace gohome;
 
-void bind_scene(py::module_& m) {
-  // ---- config ----------------------------------------------------------------------------
+namespace {
+
+// ModelConfig: the network's sizes and the sampler's defaults.
+void bind_config(py::module_& m) {
   py::class_<ModelConfig>(m, "ModelConfig")
       .def(py::init<>())
       .def_static("from_json", &ModelConfig::from_json)
@@ -51,8 +53,10 @@ void bind_scene(py::module_& m) {
       .def_readwrite("mlp_hidden", &ModelConfig::mlp_hidden)
       .def_readwrite("feature_scale", &ModelConfig::feature_scale)
       .def_readwrite("classes", &ModelConfig::classes);
+}
 
-  // ---- scene -----------------------------------------------------------------------------
+// Poses, lanelets and agent classes.
+void bind_map_elements(py::module_& m) {
   py::class_<Pose2>(m, "Pose2")
       .def(py::init([](double x, double y, double yaw) { return Pose2{x, y, yaw}; }),
            py::arg("x") = 0.0, py::arg("y") = 0.0, py::arg("yaw") = 0.0)
@@ -115,7 +119,10 @@ void bind_scene(py::module_& m) {
       .value("Truck", AgentClass::Truck);
   m.def("agent_class_name", [](AgentClass c) { return std::string(to_string(c)); });
   m.def("agent_class_from_string", &agent_class_from_string);
+}
 
+// Agents and their states.
+void bind_agents(py::module_& m) {
   py::class_<AgentState>(m, "AgentState")
       .def(py::init<>())
       .def_readwrite("t", &AgentState::t)
@@ -140,8 +147,10 @@ void bind_scene(py::module_& m) {
       .def_readwrite("history", &Agent::history);
   py::bind_vector<std::vector<Agent>>(m, "AgentList");
   py::implicitly_convertible<py::list, std::vector<Agent>>();
+}
 
-  // ---- input checks (input_check.hpp) ------------------------------------------------------
+// The border checks of input_check.hpp, their limits, and the scene.
+void bind_input_checks(py::module_& m) {
   py::enum_<InputFault>(m, "InputFault")
       .value("NonFinite", InputFault::NonFinite)
       .value("OutOfBounds", InputFault::OutOfBounds)
@@ -180,6 +189,15 @@ void bind_scene(py::module_& m) {
       .def_readwrite("lanelets", &Scene::lanelets)
       .def_readwrite("agents", &Scene::agents)
       .def_readwrite("current_time", &Scene::current_time);
+}
+
+}  // namespace
+
+void bind_scene(py::module_& m) {
+  bind_config(m);
+  bind_map_elements(m);
+  bind_agents(m);
+  bind_input_checks(m);
 }
 
 }  // namespace gohome::python

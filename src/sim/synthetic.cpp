@@ -867,88 +867,102 @@ class NodeTable {
   std::unordered_map<uint64_t, std::vector<size_t>> cells_;
 };
 
-}  // namespace
-
-void write_lanelet2_osm(const std::string& path, const std::vector<Lanelet>& lanelets) {
-  // Validate first, so that a bad lanelet leaves no half-written file.
+// The bounds of each lanelet, in order: its own, or offset from its centerline by half its width.
+// Every lanelet is checked first, so that a bad one leaves no half-written file.
+std::vector<std::pair<Polyline, Polyline>> lanelet_bounds(const std::vector<Lanelet>& lanelets) {
   std::vector<std::pair<Polyline, Polyline>> bounds;
-  int64_t max_id = 0;
-  {
-    std::unordered_map<int64_t, int> seen;
-    for (const Lanelet& l : lanelets) {
-      const std::string name = "write_lanelet2_osm: lanelet " + std::to_string(l.id);
-      if (l.id <= 0) throw InputError(name + ": id must be positive");
-      if (seen[l.id]++) throw InputError(name + ": duplicate id");
-      max_id = std::max(max_id, l.id);
-      if (l.left_bound.size() >= 2 && l.right_bound.size() >= 2) {
-        bounds.emplace_back(l.left_bound, l.right_bound);
-        continue;
-      }
-      if (l.centerline.size() < 2 || !(l.width > 0))
-        throw InputError(name + ": needs left and right bounds (>= 2 points each), or a centerline and a width");
-      Polyline left, right;
-      for (size_t i = 0; i < l.centerline.size(); ++i) {
-        const Vec2 d = l.centerline[std::min(i + 1, l.centerline.size() - 1)] - l.centerline[i > 0 ? i - 1 : 0];
-        if (d.norm() < 1e-12) throw InputError(name + ": repeated centerline points");
-        const Vec2 n = left_normal(d.normalized());
-        left.push_back(l.centerline[i] + 0.5 * l.width * n);
-        right.push_back(l.centerline[i] - 0.5 * l.width * n);
-      }
-      bounds.emplace_back(std::move(left), std::move(right));
+  std::unordered_map<int64_t, int> seen;
+  for (const Lanelet& l : lanelets) {
+    const std::string name = "write_lanelet2_osm: lanelet " + std::to_string(l.id);
+    if (l.id <= 0) throw InputError(name + ": id must be positive");
+    if (seen[l.id]++) throw InputError(name + ": duplicate id");
+    if (l.left_bound.size() >= 2 && l.right_bound.size() >= 2) {
+      bounds.emplace_back(l.left_bound, l.right_bound);
+      continue;
     }
+    if (l.centerline.size() < 2 || !(l.width > 0))
+      throw InputError(name + ": needs left and right bounds (>= 2 points each), or a centerline and a width");
+    Polyline left, right;
+    for (size_t i = 0; i < l.centerline.size(); ++i) {
+      const Vec2 d = l.centerline[std::min(i + 1, l.centerline.size() - 1)] - l.centerline[i > 0 ? i - 1 : 0];
+      if (d.norm() < 1e-12) throw InputError(name + ": repeated centerline points");
+      const Vec2 n = left_normal(d.normalized());
+      left.push_back(l.centerline[i] + 0.5 * l.width * n);
+      right.push_back(l.centerline[i] - 0.5 * l.width * n);
+    }
+    bounds.emplace_back(std::move(left), std::move(right));
   }
+  return bounds;
+}
+
+// Bounds as OSM ways over shared nodes: equal node sequences are one way, so that neighbouring
+// lanelets share their boundary (how lanelet2 finds neighbours).
+struct OsmWays {
   NodeTable nodes;
+  std::vector<std::vector<size_t>> ways;            // node indices
+  std::vector<int> uses;                            // per way: lanelets bounded by it
+  std::vector<std::pair<size_t, size_t>> members;   // per lanelet: left way, right way
+};
+
+OsmWays shared_ways(const std::vector<std::pair<Polyline, Polyline>>& bounds) {
+  OsmWays out;
   std::map<std::vector<size_t>, size_t> way_index;
-  std::vector<std::vector<size_t>> ways;
-  std::vector<int> way_uses;
-  std::vector<std::pair<size_t, size_t>> members;  // per lanelet: left way, right way
   for (const auto& [left, right] : bounds) {
     size_t w[2];
     for (int side = 0; side < 2; ++side) {
       std::vector<size_t> seq;
       for (const Vec2& p : side == 0 ? left : right) {
-        const size_t n = nodes.add(p);
+        const size_t n = out.nodes.add(p);
         if (seq.empty() || seq.back() != n) seq.push_back(n);
       }
-      auto [it, inserted] = way_index.emplace(seq, ways.size());
+      auto [it, inserted] = way_index.emplace(seq, out.ways.size());
       if (inserted) {
-        ways.push_back(seq);
-        way_uses.push_back(0);
+        out.ways.push_back(seq);
+        out.uses.push_back(0);
       }
       w[side] = it->second;
-      ++way_uses[w[side]];
+      ++out.uses[w[side]];
     }
-    members.emplace_back(w[0], w[1]);
+    out.members.emplace_back(w[0], w[1]);
   }
+  return out;
+}
+
+}  // namespace
+
+void write_lanelet2_osm(const std::string& path, const std::vector<Lanelet>& lanelets) {
+  const OsmWays osm = shared_ways(lanelet_bounds(lanelets));
+  int64_t max_id = 0;
+  for (const Lanelet& l : lanelets) max_id = std::max(max_id, l.id);
   // One id space for all primitives (lanelet2 expects it): lanelets keep their ids, nodes and
   // ways follow after the largest.
   const int64_t node_base = max_id + 1;
-  const int64_t way_base = node_base + static_cast<int64_t>(nodes.points().size());
+  const int64_t way_base = node_base + static_cast<int64_t>(osm.nodes.points().size());
   const geo::UtmLocalProjector projector(geo::LatLon{0.0, 0.0});
 
   File f = open_for_writing(path);
   std::FILE* out = f.get();
   std::fprintf(out, "<?xml version=\"1.0\"?>\n<osm version=\"0.6\" generator=\"gohome_synthetic\">\n");
-  for (size_t i = 0; i < nodes.points().size(); ++i) {
-    const geo::LatLon ll = projector.inverse(nodes.points()[i]);
+  for (size_t i = 0; i < osm.nodes.points().size(); ++i) {
+    const geo::LatLon ll = projector.inverse(osm.nodes.points()[i]);
     std::fprintf(out, "  <node id=\"%lld\" visible=\"true\" version=\"1\" lat=\"%.12f\" lon=\"%.12f\" />\n",
                  static_cast<long long>(node_base + static_cast<int64_t>(i)), ll.lat, ll.lon);
   }
-  for (size_t w = 0; w < ways.size(); ++w) {
+  for (size_t w = 0; w < osm.ways.size(); ++w) {
     std::fprintf(out, "  <way id=\"%lld\" visible=\"true\" version=\"1\">\n",
                  static_cast<long long>(way_base + static_cast<int64_t>(w)));
-    for (size_t n : ways[w])
+    for (size_t n : osm.ways[w])
       std::fprintf(out, "    <nd ref=\"%lld\" />\n", static_cast<long long>(node_base + static_cast<int64_t>(n)));
     // A boundary two lanelets share separates same-direction lanes: dashed (lane change allowed).
     std::fprintf(out, "    <tag k=\"subtype\" v=\"%s\" />\n    <tag k=\"type\" v=\"line_thin\" />\n  </way>\n",
-                 way_uses[w] > 1 ? "dashed" : "solid");
+                 osm.uses[w] > 1 ? "dashed" : "solid");
   }
   for (size_t i = 0; i < lanelets.size(); ++i) {
     std::fprintf(out, "  <relation id=\"%lld\" visible=\"true\" version=\"1\">\n", static_cast<long long>(lanelets[i].id));
     std::fprintf(out, "    <member type=\"way\" ref=\"%lld\" role=\"left\" />\n",
-                 static_cast<long long>(way_base + static_cast<int64_t>(members[i].first)));
+                 static_cast<long long>(way_base + static_cast<int64_t>(osm.members[i].first)));
     std::fprintf(out, "    <member type=\"way\" ref=\"%lld\" role=\"right\" />\n",
-                 static_cast<long long>(way_base + static_cast<int64_t>(members[i].second)));
+                 static_cast<long long>(way_base + static_cast<int64_t>(osm.members[i].second)));
     std::fprintf(out,
                  "    <tag k=\"location\" v=\"urban\" />\n    <tag k=\"one_way\" v=\"yes\" />\n"
                  "    <tag k=\"subtype\" v=\"road\" />\n    <tag k=\"type\" v=\"lanelet\" />\n  </relation>\n");

@@ -7,7 +7,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <type_traits>
 
+#include "gohome/errors.hpp"
 #include "gohome/model.hpp"
 #include "gohome/weights.hpp"
 
@@ -78,6 +80,28 @@ inline std::string write_random_weights(const std::string& stem, unsigned seed) 
   const ModelConfig cfg;
   WeightsFile::save(path, cfg, Model::random_tensors(cfg, seed));
   return path;
+}
+
+// The body of a tool's main, with the library's errors as an exit status and one line on stderr:
+// an InputError (a bad option value or input) is a usage error, 2, the status Args gives; any
+// other gohome::Error (a file that cannot be read, corrupt weights) is 1. `body` returns the
+// status, or nothing for 0.
+template <typename Body>
+int run_main(const char* program, Body&& body) {
+  try {
+    if constexpr (std::is_void_v<decltype(body())>) {
+      body();
+      return 0;
+    } else {
+      return body();
+    }
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "%s: %s\n", program, e.what());
+    return 2;
+  } catch (const Error& e) {
+    std::fprintf(stderr, "%s: %s\n", program, e.what());
+    return 1;
+  }
 }
 
 }  // namespace gohome::cli

@@ -193,10 +193,5 @@ int run(DemoArgs a) {
 int main(int argc, char** argv) {
   DemoArgs args;
   if (!parse_args(argc, argv, args)) return 0;
-  try {
-    return run(args);
-  } catch (const Error& e) {
-    std::fprintf(stderr, "gohome_predict_demo: %s\n", e.what());
-    return 1;
-  }
+  return cli::run_main("gohome_predict_demo", [&] { return run(args); });
 }

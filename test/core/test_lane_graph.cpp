@@ -110,6 +110,51 @@ TEST(LaneGraph, EmptyCenterlineUsesMeanOfBounds) {
   EXPECT_TRUE(g.pieces_containing(Vec2(10, -1.1)).empty());
 }
 
+// Independent check: the bounds of a quarter annulus (radii 48 and 52 about the origin, a point
+// every degree). Paired points at the same fraction of each arc lie on one ray, so the mean is on
+// the radius-50 arc and the paired distance is 4 m; the point count follows the longer bound at
+// 0.5 m (164 points, more than the bounds' 91).
+TEST(CenterlineFromBounds, MeanOfArcsIsTheMiddleArc) {
+  gohome::Polyline left, right;
+  for (int k = 0; k <= 90; ++k) {
+    const double a = gohome::kPi / 2 * k / 90.0;
+    left.emplace_back(48 * std::cos(a), 48 * std::sin(a));
+    right.emplace_back(52 * std::cos(a), 52 * std::sin(a));
+  }
+  const auto c = gohome::centerline_from_bounds(left, right);
+  double right_length = 0;
+  for (size_t k = 1; k < right.size(); ++k) right_length += (right[k] - right[k - 1]).norm();
+  ASSERT_EQ(c.centerline.size(), static_cast<size_t>(std::ceil(right_length / 0.5)) + 1);
+  for (const auto& p : c.centerline) EXPECT_NEAR(p.norm(), 50.0, 2.5e-3);  // chords: 50 (1 - cos 0.5 deg)
+  EXPECT_NEAR(c.centerline.front().x(), 50.0, 1e-9);
+  EXPECT_NEAR(c.centerline.back().y(), 50.0, 1e-9);
+  EXPECT_NEAR(c.width, 4.0, 2e-4);  // paired points on the chords: within 4 (1 - cos 0.5 deg)
+}
+
+TEST(CenterlineFromBounds, DegenerateOrNonFiniteBoundsGiveNoCenterline) {
+  const gohome::Polyline good = {{0, 2}, {10, 2}};
+  const gohome::Polyline one_point = {{0, -1}, {0, -1}};  // 2 points, 1 distinct
+  const gohome::Polyline with_nan = {{0, -1}, {std::nan(""), -1}};
+  EXPECT_TRUE(gohome::centerline_from_bounds(good, one_point).centerline.empty());
+  EXPECT_TRUE(gohome::centerline_from_bounds(with_nan, good).centerline.empty());
+  EXPECT_TRUE(gohome::centerline_from_bounds(good, {}).centerline.empty());
+  // The lane graph then names the bound, not a centerline it never received.
+  Lanelet l;
+  l.id = 3;
+  l.left_bound = good;
+  l.right_bound = with_nan;
+  const LaneGraph g = LaneGraph::build({l}, ModelConfig{});
+  EXPECT_TRUE(g.empty());
+  EXPECT_EQ(count_containing(g.warnings(), "lanelet 3", "non-finite coordinate in right_bound"), 1u);
+}
+
+TEST(CenterlineFromBounds, OverlongBoundsAreNotResampledByLength) {
+  const gohome::Polyline left = {{0, 0}, {1e7, 0}}, right = {{0, 3}, {1e7, 3}};
+  const auto c = gohome::centerline_from_bounds(left, right);
+  EXPECT_EQ(c.centerline.size(), 2u);  // not 2e7 points
+  EXPECT_NEAR(c.width, 3.0, 1e-9);
+}
+
 TEST(LaneGraph, PiecesContainingKnownPolygon) {
   // Lanelet 1: x 0..20 along y=0, width 4 -> two rectangles [0,10]x[-2,2] and [10,20]x[-2,2].
   // Lanelet 2: x 5..5 going north, y -10..10, width 2 -> one piece? 20 m -> 2 pieces:

@@ -188,30 +188,15 @@ TEST(Model, ShapesAndTopK) {
   }
 }
 
-// Steps 8, 10-13 recomputed from ws.graph2 with scalar loops and std::map pixel accumulation.
-TEST(Model, RasterProjectionAndHeatmapMatchScalarReference) {
-  const Fixture& fx = fixture();
-  const ModelConfig& cfg = fx.cfg;
-  Features f = fx.features(3);
-  Workspace ws;
-  fx.forward(f, ws);
-  WeightsFile wf = WeightsFile::from_tensors(cfg, Model::random_tensors(cfg, 3));
+// Step 10 recomputed from ws.graph2 with scalar loops: Rf (k*h*w, Rc) of the top lanes.
+std::vector<std::vector<double>> reference_raster_features(const ModelConfig& cfg, const WeightsFile& wf,
+                                                           const Workspace& ws) {
   auto W = [&](const std::string& n) { return wf.at(n).data; };
   const int C = cfg.channels, Rc = cfg.raster_channels, h = cfg.raster_rows(), w = cfg.raster_cols();
-  const int hw = h * w, k = static_cast<int>(ws.top_lanes.size()), n = k * hw;
-
-  // 8. lane scores
-  const auto ls_w = W("lane_score.weight"), ls_b = W("lane_score.bias");
-  for (int l = 0; l < f.num_lanes; ++l) {
-    double s = ls_b[0];
-    for (int c = 0; c < C; ++c) s += double(ls_w[c]) * ws.graph2(l, c);
-    EXPECT_NEAR(ws.lane_scores[l], sigmoid(s), 1e-5);
-  }
-
-  // 10. Rf
+  const int hw = h * w, k = static_cast<int>(ws.top_lanes.size());
   const auto lw = W("raster_long.weight"), lb = W("raster_long.bias");
   const auto tw = W("raster_lat.weight"), tb = W("raster_lat.bias");
-  std::vector<std::vector<double>> rf(n, std::vector<double>(Rc));
+  std::vector<std::vector<double>> rf(k * hw, std::vector<double>(Rc));
   for (int i = 0; i < k; ++i) {
     const int lane = ws.top_lanes[i];
     auto lin = [&](const std::vector<float>& wt, const std::vector<float>& b, int o) {
@@ -221,12 +206,57 @@ TEST(Model, RasterProjectionAndHeatmapMatchScalarReference) {
     };
     for (int a = 0; a < h; ++a)
       for (int b = 0; b < w; ++b)
-        for (int ch = 0; ch < Rc; ++ch) {
-          double v = std::max(0.0, lin(lw, lb, a * Rc + ch) + lin(tw, tb, b * Rc + ch));
-          rf[i * hw + a * w + b][ch] = v;
-          ASSERT_NEAR(ws.cell_feats(i * hw + a * w + b, ch), v, 1e-4);
-        }
+        for (int ch = 0; ch < Rc; ++ch)
+          rf[i * hw + a * w + b][ch] = std::max(0.0, lin(lw, lb, a * Rc + ch) + lin(tw, tb, b * Rc + ch));
   }
+  return rf;
+}
+
+// Window 3 of the fixture through the forward, with the weights it ran on (the fixture's seed 3),
+// for the scalar references of the raster steps.
+struct RasterCase {
+  Features f;
+  Workspace ws;
+  WeightsFile wf;
+};
+RasterCase raster_case(const Fixture& fx) {
+  RasterCase rc{fx.features(3), Workspace{}, WeightsFile::from_tensors(fx.cfg, Model::random_tensors(fx.cfg, 3))};
+  fx.forward(rc.f, rc.ws);
+  return rc;
+}
+
+// Steps 8 and 10 recomputed from ws.graph2 with scalar loops.
+TEST(Model, LaneScoresAndRasterFeaturesMatchScalarReference) {
+  const Fixture& fx = fixture();
+  const ModelConfig& cfg = fx.cfg;
+  RasterCase rc = raster_case(fx);
+  const Features& f = rc.f;
+  const Workspace& ws = rc.ws;
+  const WeightsFile& wf = rc.wf;
+  const auto ls_w = wf.at("lane_score.weight").data, ls_b = wf.at("lane_score.bias").data;
+  for (int l = 0; l < f.num_lanes; ++l) {
+    double s = ls_b[0];
+    for (int c = 0; c < cfg.channels; ++c) s += double(ls_w[c]) * ws.graph2(l, c);
+    EXPECT_NEAR(ws.lane_scores[l], sigmoid(s), 1e-5);
+  }
+  const auto rf = reference_raster_features(cfg, wf, ws);
+  ASSERT_FALSE(rf.empty());
+  for (size_t i = 0; i < rf.size(); ++i)
+    for (int ch = 0; ch < cfg.raster_channels; ++ch) ASSERT_NEAR(ws.cell_feats(i, ch), rf[i][ch], 1e-4);
+}
+
+// Steps 11-13 recomputed from the reference Rf with scalar loops and std::map pixel accumulation.
+TEST(Model, ImageConnectionCellHeadAndHeatmapMatchScalarReference) {
+  const Fixture& fx = fixture();
+  const ModelConfig& cfg = fx.cfg;
+  RasterCase rc = raster_case(fx);
+  const Features& f = rc.f;
+  const Workspace& ws = rc.ws;
+  const WeightsFile& wf = rc.wf;
+  auto W = [&](const std::string& n) { return wf.at(n).data; };
+  const int Rc = cfg.raster_channels;
+  const auto rf = reference_raster_features(cfg, wf, ws);
+  const int n = static_cast<int>(rf.size());
   // 11. per-pixel mean and count, image_proj, ReLU
   std::map<int, std::vector<double>> sum;
   std::map<int, int> count;

@@ -35,8 +35,9 @@ from .featurizer import Featurizer, to_core_config, to_core_lanelets
 from .datasets.registry import SourceFile, read_source_file
 from .datasets.scene import Lanelet
 
-# Bump when what a shard holds, or how it is computed, changes (2: sample ids name the location).
-FEATURE_VERSION = 2
+# Bump when what a shard holds, or how it is computed, changes (2: sample ids name the location;
+# 3: the readers' centerlines from bounds follow the core's rule, a point every 0.5 m).
+FEATURE_VERSION = 3
 
 _SAMPLE_ARRAYS = ("target_hist", "frame", "gt_future", "gt_pixel", "target_id", "t_now",
                   "sample_map", "lane_offsets", "agent_offsets", "rel_offsets")
@@ -100,13 +101,9 @@ def lanelets_from_arrays(a: Mapping[str, np.ndarray]) -> List[Lanelet]:
 
 
 # ---- building one shard ----------------------------------------------------------------------
-def build_shard(source: SourceFile, cfg: Mapping, stride: int, folder: Path) -> dict:
-    """Featurizes every window of one file into `folder` (written through a temporary folder)."""
-    from .data import enumerate_samples, featurize_usable
-    t0 = time.time()
-    scenarios, report = read_source_file(source)
-    samples = enumerate_samples(scenarios, cfg, stride=stride)
-    featurizer = Featurizer(cfg)
+def _distinct_maps(scenarios) -> Tuple[List[Dict[str, np.ndarray]], Dict[int, int]]:
+    """The scenarios' maps as arrays, each distinct map once (a file's scenarios share one), and
+    the index of each scenario's map, by id(scenario)."""
     map_index: Dict[int, int] = {}
     maps: List[Dict[str, np.ndarray]] = []
     for sc in scenarios:
@@ -118,6 +115,13 @@ def build_shard(source: SourceFile, cfg: Mapping, stride: int, folder: Path) -> 
             maps.append(arrays)
             known = len(maps) - 1
         map_index[id(sc)] = known
+    return maps, map_index
+
+
+def _featurize_windows(featurizer, samples, map_index: Dict[int, int]):
+    """Per-row lists (lanes, agents, edges), per-window lists, the kept sample ids and the counts
+    of windows dropped by cause."""
+    from .data import featurize_usable
     rows: Dict[str, list] = {k: [] for k in _ROW_ARRAYS}
     per: Dict[str, list] = {k: [] for k in ("target_hist", "frame", "gt_future", "gt_pixel", "target_id",
                                             "t_now", "sample_map", "n_lanes", "n_agents", "n_edges")}
@@ -145,13 +149,17 @@ def build_shard(source: SourceFile, cfg: Mapping, stride: int, folder: Path) -> 
         per["t_now"].append(float(s.t_now))
         per["sample_map"].append(map_index[id(s.scenario)])
         sample_ids.append(s.sample_id)
-    n = len(sample_ids)
+    return rows, per, sample_ids, dropped
+
+
+def _shard_arrays(rows: Dict[str, list], per: Dict[str, list], n: int, cfg: Mapping) -> Dict[str, np.ndarray]:
+    """The shard's arrays: rows concatenated, windows stacked, offsets from the per-window counts."""
     p, th, t = int(cfg["lane_points"]), int(cfg["hist_steps"]), int(cfg["future_steps"])
 
     def cat(items, shape, dtype):
         return np.concatenate(items).astype(dtype) if items else np.zeros((0,) + shape, dtype)
 
-    arrays = dict(
+    return dict(
         lane_points=cat(rows["lane_points"], (p, 5), np.float32),
         lane_piece=cat(rows["lane_piece"], (), np.int32),
         lane_positive=cat(rows["lane_positive"], (), bool),
@@ -169,6 +177,18 @@ def build_shard(source: SourceFile, cfg: Mapping, stride: int, folder: Path) -> 
         agent_offsets=np.concatenate([[0], np.cumsum(per["n_agents"], dtype=np.int64)]),
         rel_offsets=np.concatenate([[0], np.cumsum(np.asarray(per["n_edges"], np.int64).reshape(-1))]),
     )
+
+
+def build_shard(source: SourceFile, cfg: Mapping, stride: int, folder: Path) -> dict:
+    """Featurizes every window of one file into `folder` (written through a temporary folder, so
+    that a shard is complete or absent)."""
+    from .data import enumerate_samples
+    t0 = time.time()
+    scenarios, report = read_source_file(source)
+    samples = enumerate_samples(scenarios, cfg, stride=stride)
+    maps, map_index = _distinct_maps(scenarios)
+    rows, per, sample_ids, dropped = _featurize_windows(Featurizer(cfg), samples, map_index)
+    arrays = _shard_arrays(rows, per, len(sample_ids), cfg)
     tmp = folder.with_name(folder.name + f".tmp{os.getpid()}")
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
@@ -180,7 +200,7 @@ def build_shard(source: SourceFile, cfg: Mapping, stride: int, folder: Path) -> 
         np.savez(tmp / f"map_{j}.npz", **m)
     meta = dict(version=FEATURE_VERSION, source=str(source.path), fmt=source.fmt, mirror=source.mirror,
                 map=str(source.map_path) if source.map_path else None, stride=int(stride),
-                samples=n, dropped=dropped, map_digests=digests, sample_ids=sample_ids,
+                samples=len(sample_ids), dropped=dropped, map_digests=digests, sample_ids=sample_ids,
                 bytes=int(sum(v.nbytes for v in arrays.values())), seconds=time.time() - t0,
                 read_report=report.summary() if hasattr(report, "summary") else None)
     (tmp / "meta.json").write_text(json.dumps(meta))

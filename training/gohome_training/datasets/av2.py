@@ -16,8 +16,8 @@ from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
-from .geometry import centerline_from_bounds, mean_direction, resample
-from .report import DatasetError, ReadReport
+from .geometry import centerline_from_bounds, mean_direction
+from .report import DatasetError, ReadReport, parse_id
 from .scene import Lanelet, Scenario, Track
 
 DT = 0.1
@@ -54,7 +54,7 @@ def read_map(path) -> Tuple[List[Lanelet], ReadReport]:
     for key, seg in segs.items():
         where = f"lane_segments[{key}]"
         try:
-            lid = int(seg["id"])
+            lid = parse_id(seg["id"])
             lane_type = seg.get("lane_type", "VEHICLE")
         except (TypeError, KeyError, ValueError) as e:
             raise DatasetError(path, where, f"bad lane segment: {e}") from None
@@ -71,16 +71,15 @@ def read_map(path) -> Tuple[List[Lanelet], ReadReport]:
         c = _points(seg["centerline"], path, where + ".centerline")
         l = _points(seg["left_lane_boundary"], path, where + ".left_lane_boundary")
         r = _points(seg["right_lane_boundary"], path, where + ".right_lane_boundary")
-        if len(c) < 2:
-            if len(l) >= 2 and len(r) >= 2:
-                c, _ = centerline_from_bounds(l, r)
-            else:
-                report.drop("lane segments with fewer than 2 centerline points", item=str(lid))
-                continue
+        has_bounds = len(l) >= 2 and len(r) >= 2
+        if len(c) < 2 and not has_bounds:
+            report.drop("lane segments with fewer than 2 centerline points", item=str(lid))
+            continue
         width = float("nan")
-        if len(l) >= 2 and len(r) >= 2:
-            n = max(len(l), len(r), 10)
-            width = float(np.mean(np.linalg.norm(resample(l, n) - resample(r, n), axis=1)))
+        if has_bounds:  # one call gives the width, and the centerline where the file has none
+            from_bounds, width = centerline_from_bounds(l, r)
+            if len(c) < 2:
+                c = from_bounds
         lanes[lid] = Lanelet(id=lid, centerline=c, left_bound=l if len(l) >= 2 else None,
                              right_bound=r if len(r) >= 2 else None, width=width)
     for lid, lane in lanes.items():

@@ -17,7 +17,7 @@ from typing import Dict, List, Tuple
 import numpy as np
 
 from .geometry import centerline_from_bounds
-from .report import DatasetError, ReadReport, parse_xml_root
+from .report import DatasetError, ReadReport, parse_id, parse_xml_root
 from .scene import Lanelet, Scenario, Track
 
 CLASSES = {"car": "vehicle", "truck": "truck", "bus": "bus", "motorcycle": "motorcycle",
@@ -66,9 +66,9 @@ def _refs(el, tag: str, ctx: _Ctx, where: str) -> List[int]:
     out = []
     for r in el.findall(tag):
         try:
-            out.append(int(r.get("ref")))
+            out.append(parse_id(r.get("ref")))
         except (TypeError, ValueError):
-            raise ctx.err(where, f"<{tag}> without an integer ref") from None
+            raise ctx.err(where, f"<{tag}> without a 64-bit integer ref") from None
     return out
 
 
@@ -76,9 +76,9 @@ def _lanelets(root, ctx: _Ctx) -> List[Lanelet]:
     lanes: Dict[int, Lanelet] = {}
     for el in root.findall("lanelet"):
         try:
-            lid = int(el.get("id"))
+            lid = parse_id(el.get("id"))
         except (TypeError, ValueError):
-            raise ctx.err(f"lanelet id={el.get('id')!r}", "id is not an integer") from None
+            raise ctx.err(f"lanelet id={el.get('id')!r}", "id is not a 64-bit integer") from None
         where = f"lanelet {lid}"
         lb, rb = el.find("leftBound"), el.find("rightBound")
         if lb is None or rb is None:
@@ -94,9 +94,9 @@ def _lanelets(root, ctx: _Ctx) -> List[Lanelet]:
         for tag, attr in (("adjacentLeft", "left_neighbors"), ("adjacentRight", "right_neighbors")):
             for adj in el.findall(tag):
                 try:
-                    ref = int(adj.get("ref"))
+                    ref = parse_id(adj.get("ref"))
                 except (TypeError, ValueError):
-                    raise ctx.err(where, f"<{tag}> without an integer ref") from None
+                    raise ctx.err(where, f"<{tag}> without a 64-bit integer ref") from None
                 if adj.get("drivingDir", "same") == "same":
                     getattr(lane, attr).append(ref)
                 else:
@@ -142,9 +142,9 @@ def _tracks(root, dt: float, ctx: _Ctx) -> List[Track]:
     tracks = []
     for ob in obstacles:
         try:
-            oid = int(ob.get("id"))
+            oid = parse_id(ob.get("id"))
         except (TypeError, ValueError):
-            raise ctx.err(f"obstacle id={ob.get('id')!r}", "id is not an integer") from None
+            raise ctx.err(f"obstacle id={ob.get('id')!r}", "id is not a 64-bit integer") from None
         where = f"obstacle {oid}"
         kind = (ob.findtext("type") or "").strip()
         cls = CLASSES.get(kind, "unknown")

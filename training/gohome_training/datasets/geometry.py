@@ -27,21 +27,15 @@ def resample(poly: np.ndarray, n: int) -> np.ndarray:
     return np.stack([np.interp(q, s, poly[:, 0]), np.interp(q, s, poly[:, 1])], axis=1)
 
 
-def centerline_from_bounds(left: np.ndarray, right: np.ndarray,
-                           spacing: float = 1.0) -> Tuple[np.ndarray, float]:
-    """Centerline as the mean of both bounds resampled to matching arc length, and the mean width.
-
-    The number of points is the larger of the bounds' point counts and length/spacing + 1. Bounds
-    longer than the core accepts (or not finite) are not resampled by their length: the core
-    skips such a lanelet, with a warning that says why (LaneGraph::build)."""
+def centerline_from_bounds(left: np.ndarray, right: np.ndarray) -> Tuple[np.ndarray, float]:
+    """The centerline (N, 2) of a lanelet given by its bounds, and its mean width: the core's rule
+    (gohome::centerline_from_bounds, the one LaneGraph::build applies to a lanelet without a
+    centerline). Empty (0, 2) when a bound has fewer than 2 distinct points or a non-finite
+    coordinate: the core then names the bound's fault when it skips the lanelet."""
     from .. import _core
-    length = 0.5 * (arc_length(left)[-1] + arc_length(right)[-1])
-    n = max(2, len(left), len(right))
-    if math.isfinite(length) and length <= _core.MAX_LANELET_LENGTH:
-        n = max(n, int(math.ceil(length / spacing)) + 1)
-    l, r = resample(left, n), resample(right, n)
-    width = float(np.mean(np.linalg.norm(l - r, axis=1)))
-    return 0.5 * (l + r), width
+    center, width = _core.centerline_from_bounds(np.asarray(left, dtype=np.float64).reshape(-1, 2),
+                                                 np.asarray(right, dtype=np.float64).reshape(-1, 2))
+    return center, float(width)
 
 
 def bounds_reversed(left: np.ndarray, right: np.ndarray) -> bool:

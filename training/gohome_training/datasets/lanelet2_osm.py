@@ -23,7 +23,7 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 
 from .geometry import bounds_reversed, centerline_from_bounds, left_is_left
-from .report import DatasetError, ReadReport, parse_xml_root
+from .report import DatasetError, ReadReport, parse_id, parse_xml_root
 from .scene import Lanelet
 
 NOT_DRIVABLE = frozenset({"crosswalk", "walkway", "stairs", "bicycle_lane", "rail"})
@@ -97,8 +97,7 @@ def _read_nodes(root, path, projector: UtmProjector, report: ReadReport) -> Dict
     return out
 
 
-def read_osm(path, origin: Tuple[float, float] = (0.0, 0.0),
-             spacing: float = 1.0) -> Tuple[List[Lanelet], ReadReport]:
+def read_osm(path, origin: Tuple[float, float] = (0.0, 0.0)) -> Tuple[List[Lanelet], ReadReport]:
     """Reads a lanelet2 OSM file. Returns the drivable lanelets (directed) and the report."""
     path = Path(path)
     report = ReadReport()
@@ -125,9 +124,9 @@ def read_osm(path, origin: Tuple[float, float] = (0.0, 0.0),
         if tags.get("type") != "lanelet":
             continue
         try:
-            rid = int(rel.get("id"))
+            rid = parse_id(rel.get("id"))
         except (TypeError, ValueError):
-            raise DatasetError(path, f"relation id={rel.get('id')!r}", "id is not an integer") from None
+            raise DatasetError(path, f"relation id={rel.get('id')!r}", "id is not a 64-bit integer") from None
         subtype = tags.get("subtype", "road")
         if subtype in NOT_DRIVABLE or tags.get("participant:vehicle") == "no":
             report.drop(f"lanelets not drivable (subtype {subtype})", item=str(rid))
@@ -173,10 +172,10 @@ def read_osm(path, origin: Tuple[float, float] = (0.0, 0.0),
                                       (members["left"], not left_rev), cl[::-1] if cl else None))
             report.flag("two-way lanelets added in reverse as id -id", item=str(rid))
 
-    return _build(directed, nodes, spacing), report
+    return _build(directed, nodes), report
 
 
-def _build(directed: List[_Directed], nodes: Dict[int, np.ndarray], spacing: float) -> List[Lanelet]:
+def _build(directed: List[_Directed], nodes: Dict[int, np.ndarray]) -> List[Lanelet]:
     by_start: Dict[Tuple[int, int], List[int]] = {}
     for d in directed:
         by_start.setdefault((d.left_nodes[0], d.right_nodes[0]), []).append(d.id)
@@ -194,7 +193,7 @@ def _build(directed: List[_Directed], nodes: Dict[int, np.ndarray], spacing: flo
             preds.setdefault(b, []).append(d.id)
         lxy = np.array([nodes[n] for n in d.left_nodes])
         rxy = np.array([nodes[n] for n in d.right_nodes])
-        center, width = centerline_from_bounds(lxy, rxy, spacing)
+        center, width = centerline_from_bounds(lxy, rxy)
         if d.centerline_nodes:
             center = np.array([nodes[n] for n in d.centerline_nodes])
         out.append(Lanelet(

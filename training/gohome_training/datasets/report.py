@@ -80,6 +80,15 @@ class ReadReport:
             warnings.warn(f"{source}:\n{self.summary()}", stacklevel=2)
 
 
+def parse_id(value) -> int:
+    """An id or reference as the core holds it (int64). TypeError or ValueError otherwise, so
+    that a reader names the item instead of the bindings failing on an id of 2**63."""
+    v = int(value)
+    if not -2 ** 63 <= v < 2 ** 63:
+        raise ValueError(f"{v} is outside the 64-bit range of ids")
+    return v
+
+
 def parse_xml_root(path, root_tag: str):
     """The root element of an XML file, which must be <root_tag>; DatasetError (file, line) otherwise."""
     import xml.etree.ElementTree as ET
