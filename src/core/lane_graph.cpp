@@ -143,6 +143,8 @@ BoundsCenterline centerline_from_bounds(const Polyline& left_bound, const Polyli
   right.assign(right_bound);
   if (left.size() < 2 || right.size() < 2) return out;
   const double ll = left.length(), lr = right.length();
+  // Finite points near 1e308 can still give an infinite length, and then NaN points.
+  if (!std::isfinite(ll) || !std::isfinite(lr)) return out;
   size_t n = std::max(left_bound.size(), right_bound.size());
   if (std::max(ll, lr) <= kMaxLaneletLength)
     n = std::max(n, static_cast<size_t>(std::ceil(std::max(ll, lr) / kBoundSpacing)) + 1);
@@ -155,6 +157,7 @@ BoundsCenterline centerline_from_bounds(const Polyline& left_bound, const Polyli
     width_sum += (a - b).norm();
   }
   out.width = width_sum / static_cast<double>(n);
+  if (!std::isfinite(out.width) || !all_finite(out.centerline)) return {};
   return out;
 }
 

@@ -148,6 +148,14 @@ TEST(CenterlineFromBounds, DegenerateOrNonFiniteBoundsGiveNoCenterline) {
   EXPECT_EQ(count_containing(g.warnings(), "lanelet 3", "non-finite coordinate in right_bound"), 1u);
 }
 
+TEST(CenterlineFromBounds, FiniteBoundsWithAnInfiniteLengthGiveNoCenterline) {
+  // Every coordinate is finite, but the length and the midpoints overflow to inf (and then NaN).
+  const gohome::Polyline left = {{-1.5e308, 0}, {1.5e308, 0}}, right = {{-1.5e308, 3}, {1.5e308, 3}};
+  const auto c = gohome::centerline_from_bounds(left, right);
+  EXPECT_TRUE(c.centerline.empty());
+  EXPECT_EQ(c.width, 0.0);
+}
+
 TEST(CenterlineFromBounds, OverlongBoundsAreNotResampledByLength) {
   const gohome::Polyline left = {{0, 0}, {1e7, 0}}, right = {{0, 3}, {1e7, 3}};
   const auto c = gohome::centerline_from_bounds(left, right);
