@@ -59,6 +59,14 @@ class Featurizer {
   // Buffers are sized for max(n, top_k) lanes once. Throws InputError on a lane out of range.
   void raster_cells(const LaneGraph& graph, const Features& f, const int* lanes, int n,
                     RasterCells& out) const;
+  // Training augmentation for young tracks: the features as if the target's track had begun
+  // keep - 1 steps before t_now (keep in [1, hist_steps]). Its older steps are cleared in row 0
+  // of agent_feats and in target_hist, as featurize() writes states it cannot find; the lanes and
+  // the other agents do not depend on the target's history. Throws InputError on keep out of range.
+  void keep_recent_target_states(int keep, float* target_agent_row, float* target_hist) const;
+  void keep_recent_target_states(int keep, Features& f) const {
+    keep_recent_target_states(keep, f.agent_feats.row(0).data(), f.target_hist.data());
+  }
   // Heatmap pixel index of a target-frame point, -1 outside.
   int pixel_index(double x, double y) const;
   Vec2 pixel_center(int index) const;  // target frame

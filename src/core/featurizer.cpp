@@ -280,6 +280,15 @@ void Featurizer::featurize(const LaneGraph& graph, const std::vector<Agent>& age
   }
 }
 
+void Featurizer::keep_recent_target_states(int keep, float* target_agent_row, float* target_hist) const {
+  const int Th = cfg_.hist_steps;
+  if (keep < 1 || keep > Th)
+    throw InputError("keep_recent_target_states: keep " + std::to_string(keep) + " outside [1, " +
+                     std::to_string(Th) + "]");
+  std::fill_n(target_agent_row, static_cast<size_t>(Th - keep) * kAgentStepDim, 0.0f);
+  std::fill_n(target_hist, static_cast<size_t>(Th - keep) * kTargetStepDim, 0.0f);
+}
+
 void Featurizer::raster_cells(const LaneGraph& graph, const Features& f, const int* lanes, int n,
                               RasterCells& out) const {
   const int cells = cfg_.raster_cells();

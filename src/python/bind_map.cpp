@@ -149,6 +149,39 @@ void bind_featurizer(py::module_& m) {
              return py::make_tuple(geom, pixel);
            }, py::arg("graph"), py::arg("frame"), py::arg("pieces"),
            "(geom (n, raster_cells, 6) float32, pixel (n, raster_cells) int32)")
+      .def("keep_recent_target_states", [](const Featurizer& fz, py::array agent_feats, py::array target_hist,
+                                           const std::vector<int>& keep) {
+             // In place, on a batch: agent_feats (B, A, hist_steps, 6) or (B, A, hist_steps*6),
+             // target_hist (B, hist_steps*3) or (B, hist_steps, 3); float32, C-contiguous and
+             // writable (numpy views of CPU tensors qualify).
+             const py::ssize_t Th = fz.config().hist_steps;
+             const py::ssize_t row = Th * kAgentStepDim, hist = Th * kTargetStepDim;
+             auto check = [](const py::array& a, const char* name) {
+               if (!py::isinstance<py::array_t<float>>(a) || !(a.flags() & py::array::c_style) || !a.writeable() ||
+                   a.ndim() < 2)
+                 throw InputError(std::string("keep_recent_target_states: ") + name +
+                                  " must be a writable C-contiguous float32 array with a batch axis");
+             };
+             check(agent_feats, "agent_feats");
+             check(target_hist, "target_hist");
+             const py::ssize_t b = agent_feats.shape(0);
+             if (target_hist.shape(0) != b || static_cast<py::ssize_t>(keep.size()) != b)
+               throw InputError("keep_recent_target_states: agent_feats, target_hist and keep disagree on the batch");
+             const py::ssize_t per_item = b ? agent_feats.size() / b : 0;
+             const py::ssize_t last = agent_feats.shape(agent_feats.ndim() - 1);
+             if (b && (per_item < row || per_item % row || (last != kAgentStepDim && last != row)))
+               throw InputError("keep_recent_target_states: agent_feats is not (B, agents, " + std::to_string(Th) +
+                                " steps x " + std::to_string(kAgentStepDim) + ")");
+             if (b && target_hist.size() / b != hist)
+               throw InputError("keep_recent_target_states: target_hist is not (B, " + std::to_string(Th) +
+                                " steps x " + std::to_string(kTargetStepDim) + ")");
+             float* af = static_cast<float*>(agent_feats.mutable_data());
+             float* th = static_cast<float*>(target_hist.mutable_data());
+             for (py::ssize_t i = 0; i < b; ++i)
+               fz.keep_recent_target_states(keep[i], af + i * per_item, th + i * hist);
+           }, py::arg("agent_feats"), py::arg("target_hist"), py::arg("keep"),
+           "Training augmentation, in place: item i as if the target's track had begun keep[i] - 1 "
+           "steps before t_now (row 0 of agent_feats is the target).")
       .def("pixel_index", &Featurizer::pixel_index)
       .def("pixel_center", [](const Featurizer& fz, int i) {
         const Vec2 c = fz.pixel_center(i);

@@ -251,6 +251,40 @@ TEST(Featurizer, HistoryInterpolationAndInvalidSteps) {
   EXPECT_FALSE(fz.state_at(turn, -0.1, mid));  // before the first
 }
 
+TEST(Featurizer, KeepRecentTargetStatesEqualsAYoungerTrack) {
+  ModelConfig cfg;  // dt 0.1, 10 steps
+  const LaneGraph g = LaneGraph::build({straight(1, {-50, 0}, {50, 0}, 3.5), straight(2, {-50, 4}, {50, 4}, 3.5)}, cfg);
+  const double t_now = 2.0;
+  const std::vector<Agent> full = {track(7, {-20, 0}, {8, 0.5}, 0.06, 0.0, t_now, 0.1),
+                                   track(8, {-25, 4}, {9, 0}, 0.0, 0.0, t_now, 0.1),
+                                   track(9, {-10, 0}, {5, 0}, 0.0, 0.0, t_now, 0.1)};
+  Featurizer fz(cfg);
+  for (int keep = 1; keep <= cfg.hist_steps; ++keep) {
+    SCOPED_TRACE(keep);
+    Features cut, young;
+    fz.featurize(g, full, 0, t_now, cut);
+    fz.keep_recent_target_states(keep, cut);
+    // The same scene with the target's track begun keep - 1 steps before t_now.
+    std::vector<Agent> agents = full;
+    auto& h = agents[0].history;
+    h.erase(h.begin(), h.end() - keep);
+    fz.featurize(g, agents, 0, t_now, young);
+    ASSERT_EQ(cut.num_agents, young.num_agents);
+    EXPECT_EQ(cut.agent_ids, young.agent_ids);
+    EXPECT_EQ(cut.agent_feats, young.agent_feats);
+    EXPECT_EQ(cut.target_hist, young.target_hist);
+    EXPECT_EQ(cut.lane_points, young.lane_points);
+    // And it did clear something (the other agents keep their whole histories).
+    EXPECT_EQ(young.target_hist[(cfg.hist_steps - keep) * 3 + 2], 1.0f);
+    if (keep < cfg.hist_steps) EXPECT_EQ(young.target_hist[(cfg.hist_steps - keep - 1) * 3 + 2], 0.0f);
+    EXPECT_EQ(young.agent_feats(1, 5), 1.0f);
+  }
+  Features f;
+  fz.featurize(g, full, 0, t_now, f);
+  EXPECT_THROW(fz.keep_recent_target_states(0, f), gohome::InputError);
+  EXPECT_THROW(fz.keep_recent_target_states(cfg.hist_steps + 1, f), gohome::InputError);
+}
+
 TEST(Featurizer, AgentAndLaneCaps) {
   ModelConfig cfg;
   cfg.max_agents = 4;

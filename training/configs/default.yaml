@@ -17,6 +17,9 @@ samples:
   cache_workers: null   # processes that build cache shards (null: one per CPU)
   mirror: false         # also train on every training scenario mirrored across y = 0
                         # (datasets/augment.py; validation is never mirrored)
+  history_cut: 0.0      # share of training windows whose target keeps only its k most recent
+                        # states (k uniform in 1..hist_steps-1), as a young track's would
+                        # (datasets/augment.py: cut_target_history)
 
 train:
   epochs: 16

@@ -461,6 +461,9 @@ class _Trainer:
             self.out_dir.mkdir(parents=True, exist_ok=True)
         self.progress = bool(self.tcfg.get("progress", True)) and self.rank == 0
         self.clock = _Clock(self.tcfg, self.world)
+        self.history_cut = float(cfg.get("samples", {}).get("history_cut") or 0.0)
+        if not 0.0 <= self.history_cut <= 1.0:
+            raise ValueError(f"samples.history_cut must be a share in [0, 1], not {self.history_cut}")
         self.resume_ckpt = _load_resume(cfg, self.out_dir)
         if self.resume_ckpt is not None and int(self.resume_ckpt.get("world", self.world)) != self.world:
             raise ValueError(f"resume: {self.out_dir} was trained by {self.resume_ckpt['world']} process(es), "
@@ -570,6 +573,11 @@ class _Trainer:
 
     def step(self, batch) -> Dict[str, float]:
         """One optimizer step on a batch; the losses as floats."""
+        if self.history_cut > 0:
+            from .datasets.augment import cut_target_history
+            # Keyed on the step, so a resumed run cuts the same windows as an uninterrupted one.
+            rng = np.random.default_rng((int(self.cfg["seed"]), self.rank, self.global_step))
+            cut_target_history(batch, self.train_cells.featurizer, self.history_cut, rng)
         losses, _ = self.step_module(to_device(batch, self.device), self.train_cells(batch, self.device))
         self.optimizer.zero_grad(set_to_none=True)
         losses["loss"].backward()

@@ -156,6 +156,26 @@ def test_resume_continues_exactly(tmp_path, small_dataset, workers):
     assert [json.loads(l)["epoch"] for l in lines] == [1, 2, 3]
 
 
+def test_history_cut_changes_training_and_resumes_exactly(tmp_path, small_dataset):
+    """samples.history_cut reaches the step (the losses differ from an uncut run) and draws its
+    cuts from the step number, so a resumed run still ends with the uninterrupted run's weights."""
+    import torch
+    args = ("train.epochs=3", "train.samples_per_epoch=16", "train.lr_milestones=[1]")
+    plain = run(small_train_cfg(tmp_path / "plain", *args), datasets=(small_dataset, None))
+    whole = run(small_train_cfg(tmp_path / "whole", *args, "samples.history_cut=0.5"), datasets=(small_dataset, None))
+    assert whole["step_losses"][0] != plain["step_losses"][0]
+    part = small_train_cfg(tmp_path / "part", *args, "samples.history_cut=0.5")
+    part["train"]["epochs"] = 2
+    run(part, datasets=(small_dataset, None))
+    resumed = run(small_train_cfg(tmp_path / "part", *args, "samples.history_cut=0.5", "resume=auto"),
+                  datasets=(small_dataset, None))
+    assert resumed["step_losses"] == whole["step_losses"][4:]
+    a, b = _weights(tmp_path / "whole" / "checkpoint_last.pt"), _weights(tmp_path / "part" / "checkpoint_last.pt")
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    with pytest.raises(ValueError, match="history_cut"):
+        run(small_train_cfg(tmp_path / "bad", *args, "samples.history_cut=1.5"), datasets=(small_dataset, None))
+
+
 def test_resume_refuses_another_config_and_skips_a_finished_run(tmp_path, small_dataset):
     cfg = small_train_cfg(tmp_path, "train.epochs=1", "train.max_steps=1")
     run(cfg, datasets=(small_dataset, None))

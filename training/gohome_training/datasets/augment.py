@@ -48,3 +48,18 @@ def mirror_scenario(sc: Scenario) -> Scenario:
 def with_mirrored(scenarios: Sequence[Scenario]) -> List[Scenario]:
     """The scenarios followed by their mirrored copies."""
     return list(scenarios) + [mirror_scenario(s) for s in scenarios]
+
+
+def cut_target_history(batch, featurizer, share: float, rng: np.random.Generator) -> int:
+    """In place: about `share` of the batch's windows as the windows of young tracks, their target
+    keeping only its k most recent states (k uniform in 1 .. hist_steps - 1), through the C++
+    featurizer (Featurizer.keep_recent_target_states), so that the model learns what the
+    Predictor's min_history rule otherwise hands to the fallback. batch: a collated CPU batch.
+    Returns how many windows were cut."""
+    th = int(featurizer.config.hist_steps)
+    n = int(batch["agent_feats"].shape[0])
+    cut = rng.random(n) < share
+    keep = np.where(cut, rng.integers(1, th, size=n), th)
+    featurizer.keep_recent_target_states(batch["agent_feats"].numpy(), batch["target_hist"].numpy(),
+                                         [int(k) for k in keep])
+    return int(cut.sum())
