@@ -329,6 +329,9 @@ _RESUME_FREE_KEYS = {"resume", "out_dir", "train.epochs", "train.max_steps", "tr
                      "train.device", "train.num_workers", "train.threads", "train.log_every",
                      "train.budget_minutes", "train.checkpoint_minutes", "samples.cache_dir",
                      "samples.cache_workers"}
+# Keys added after runs were checkpointed, with the value that behaves as before: a checkpoint
+# without the key resumes under that value.
+_ADDED_KEY_DEFAULTS = {"samples.history_cut": 0.0}
 
 
 def _flat(cfg: Mapping, prefix: str = "") -> Dict[str, object]:
@@ -368,6 +371,8 @@ def _load_resume(cfg: Mapping, out_dir: Path) -> Optional[dict]:
         raise RuntimeError(f"resume={resume}: cannot read the checkpoint ({e}); delete it or "
                            "choose another out_dir") from None
     old, new = _flat(ckpt.get("config") or {}), _flat(cfg)
+    old = {**_ADDED_KEY_DEFAULTS, **old}
+    new = {**_ADDED_KEY_DEFAULTS, **new}
     diff = sorted(k for k in set(old) | set(new)
                   if k not in _RESUME_FREE_KEYS and old.get(k) != new.get(k))
     if diff:

@@ -176,6 +176,21 @@ def test_history_cut_changes_training_and_resumes_exactly(tmp_path, small_datase
         run(small_train_cfg(tmp_path / "bad", *args, "samples.history_cut=1.5"), datasets=(small_dataset, None))
 
 
+def test_a_checkpoint_from_before_a_key_was_added_resumes_under_its_neutral_value(tmp_path, small_dataset):
+    """A run checkpointed before samples.history_cut existed resumes with it at 0 (what the run
+    did), and is refused with any other value."""
+    import torch
+    from gohome_training.train import _load_resume
+    run(small_train_cfg(tmp_path, "train.epochs=1", "train.max_steps=1"), datasets=(small_dataset, None))
+    path = tmp_path / "checkpoint_last.pt"
+    ckpt = torch.load(path, weights_only=False)
+    del ckpt["config"]["samples"]["history_cut"]
+    torch.save(ckpt, path)
+    assert _load_resume(small_train_cfg(tmp_path, "resume=auto"), tmp_path) is not None
+    with pytest.raises(ValueError, match=r"samples\.history_cut: 0\.0 -> 0\.5"):
+        _load_resume(small_train_cfg(tmp_path, "resume=auto", "samples.history_cut=0.5"), tmp_path)
+
+
 def test_resume_refuses_another_config_and_skips_a_finished_run(tmp_path, small_dataset):
     cfg = small_train_cfg(tmp_path, "train.epochs=1", "train.max_steps=1")
     run(cfg, datasets=(small_dataset, None))
