@@ -38,10 +38,10 @@ max_lane_distance: 10.0
 # hold (m/s, >= 0; 0 = off). A negative or NaN value of either stops the start, naming it.
 parked_speed: 0.5
 # A target with fewer valid states than this in the model's history window (now, now - dt, ...)
-# gets the physics fallback: a track that has just appeared. On validation windows cut to 3
-# states the network did worse than the fallback, with 4 better. 1 = off; at most the model's
-# hist_steps (10 for the bundled model).
-min_history: 4
+# gets the physics fallback: a track that has just appeared. The bundled model learnt from full
+# histories: on validation windows cut to 6 states it did worse than the fallback, with 7 better
+# (bench/short_history.py, docs/architecture.md). 1 = off; at most the model's hist_steps (10).
+min_history: 7
 
 # Repeated warnings of one cause (one object, one frame, ...) are logged at most every this many s.
 warn_throttle: 10.0

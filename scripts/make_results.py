@@ -351,11 +351,12 @@ def make_backends(args, future: int) -> List[tuple]:
     return backends
 
 
-def interaction_results(backends, locations, spec: WindowSpec, classes, stride: int, t0: float) -> Dict:
-    """{backend: {location or POOLED: (interaction metrics, vehicles)}} on the validation files."""
+def interaction_results(backends, locations, spec: WindowSpec, classes, stride: int, t0: float,
+                        split: str = "val") -> Dict:
+    """{backend: {location or POOLED: (interaction metrics, vehicles)}} on the split's files."""
     by_backend: Dict[str, Dict[str, tuple]] = {name: {} for name, _ in backends}
     for loc in locations:
-        scenarios = load_split("val", parts=("interaction",), locations=[loc])
+        scenarios = load_split(split, parts=("interaction",), locations=[loc])
         for name, make in backends:
             preds = predict_all(make(), scenarios, spec, classes)
             by_backend[name][loc] = (evaluate(preds, scenarios, [1, 6], stride), vehicles_of(preds))
@@ -468,7 +469,7 @@ def av2_text(av2: Av2Results) -> List[str]:
             table(av2.parts), ""]
 
 
-def tables_text(args, val_files, val_cr, locations, classes, k, by_backend, rows_cr, rows_ep0,
+def tables_text(args, *, val_files, val_cr, locations, classes, k, by_backend, rows_cr, rows_ep0,
                 seconds) -> List[str]:
     """The page's introduction and its INTERACTION, CommonRoad and EP0 tables."""
     return [
@@ -537,8 +538,8 @@ def main() -> int:
                          spec, classes, img / "heatmaps_val.png")
     _, val_cr = commonroad_files(root)
     k = int(cfg.num_modes)
-    text = tables_text(args, val_files, val_cr, locations, classes, k, by_backend, rows_cr, rows_ep0,
-                       time.time() - t0)
+    text = tables_text(args, val_files=val_files, val_cr=val_cr, locations=locations, classes=classes, k=k,
+                       by_backend=by_backend, rows_cr=rows_cr, rows_ep0=rows_ep0, seconds=time.time() - t0)
     if len(sources) == 2:
         text += error_text(sources, args, cfg, k)
     if av2.rows:

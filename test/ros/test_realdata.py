@@ -42,16 +42,16 @@ from gohome.msg import PredictionArray  # noqa: E402
 
 PLAYER = "/scenario_player"
 # Bounds of the network (mean minADE / minFDE over K = 6 modes, 3 s horizon) on the slice
-# 144 .. 164 s, set at about 1.5x the values measured with the preliminary bundled model of
-# 2026-12-14 (minADE 0.534 m, minFDE 1.208 m over n = 959 predictions, lockstep: the same on every
-# run). The 10-location model bundled now (epoch 6 of models/runs/interaction10, 2026-12-18)
-# measures minADE 0.326 m, minFDE 0.868 m; the EP0-only model before it 0.460 / 1.001 m; constant
-# velocity on the same predictions: ADE 1.406 m, FDE 3.811 m.
-# A worse model fails here and must be reviewed (then measure again and move the bounds). For
-# comparison, docs/results.md on the whole EP0 validation range (one window every 10 steps,
-# n = 148): minADE 0.33 m, minFDE 0.85 m; constant velocity FDE 3.7 m.
-NETWORK_MEAN_MIN_ADE = 0.80
-NETWORK_MEAN_MIN_FDE = 1.80
+# 144 .. 164 s, about 1.5x the values of the model bundled now (the final 10-location model,
+# epoch 48 of models/runs/interaction10, 2026-12-22): minADE 0.187 m, minFDE 0.498 m over
+# n = 959 predictions (lockstep: the same on every run). Its epoch-6 snapshot measured 0.326 /
+# 0.868 m, the EP0-only model before it 0.460 / 1.001 m; constant velocity on the same
+# predictions: ADE 1.406 m, FDE 3.811 m. A worse model fails here and must be reviewed (then
+# measure again and move the bounds). For comparison, docs/results.md on the whole EP0
+# validation range (one window every 10 steps, n = 148): minADE 0.20 m, minFDE 0.56 m; constant
+# velocity FDE 3.7 m.
+NETWORK_MEAN_MIN_ADE = 0.30
+NETWORK_MEAN_MIN_FDE = 0.75
 MIN_PREDICTIONS = 800      # with a full history and future; measured 959
 MIN_NETWORK_SHARE = 0.9    # of those, predicted by the network (not the fallback); measured 1.0
 
