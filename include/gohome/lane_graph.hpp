@@ -27,8 +27,8 @@ enum Relation : int { kPred = 0, kSucc = 1, kLeft = 2, kRight = 3 };
 // LaneGraph::build uses it for a lanelet without a centerline, and the dataset readers through
 // the bindings, so that a map read for training and one received by the nodelet agree.
 // A bound with fewer than 2 distinct points, a non-finite coordinate or a length that overflows
-// gives an empty centerline (LaneGraph::build then names the bound's fault); one longer than kMaxLaneletLength is not
-// resampled by its length (LaneGraph::build skips that lanelet).
+// gives an empty centerline (LaneGraph::build then names the bound's fault); one longer than
+// kMaxLaneletLength is not resampled by its length (LaneGraph::build skips that lanelet).
 struct BoundsCenterline {
   Polyline centerline;
   double width = 0.0;
