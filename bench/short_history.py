@@ -38,45 +38,43 @@ def main() -> int:
     spec = WindowSpec(hist_steps=int(cfg.hist_steps), future_steps=steps, stride=10)
     opts = _core.PredictOptions()
     opts.min_history = 1  # the network for every history length
-    rows = {m: {} for m in args.keep}
-    fallback = {m: {} for m in args.keep}
+    rows, fallback = {m: {} for m in args.keep}, {}
     for loc in args.locations:
         errs = {m: [] for m in args.keep}
-        errs_fb = {m: [] for m in args.keep}
+        errs_fb = []
         scenarios = load_split("val", parts=("interaction",), locations=[loc])
         windows = [(sc, s) for sc in scenarios
                    for s in scenario_samples(sc, spec, require_future=True, classes=cfg.classes)]
         pick = np.linspace(0, len(windows) - 1, min(args.windows, len(windows))).round().astype(int)
         map_of = None
         for sc, s in (windows[i] for i in pick):
+            gt = ground_truth(s, steps)
+            if gt is None:
+                continue
             if map_of is not sc:
                 pred.set_map(to_core_lanelets(sc.lanelets))
                 map_of = sc
-            if True:
-                gt = ground_truth(s, steps)
-                if gt is None:
-                    continue
-                for m in args.keep:
-                    tracks = []
-                    for tr in sc.tracks:
-                        if tr.id == s.target_id:
-                            keep = np.asarray(tr.t) > s.t_now - m * dt + 1e-6
-                            tr = replace(tr, t=np.asarray(tr.t)[keep], xy=np.asarray(tr.xy)[keep],
-                                         yaw=np.asarray(tr.yaw)[keep], vxy=np.asarray(tr.vxy)[keep],
-                                         valid=np.asarray(tr.valid)[keep])
-                        tracks.append(tr)
-                    agents = to_core_agents(tracks)
-                    p = pred.predict(agents, s.t_now, [s.target_id], opts)[0]
-                    ends = np.array([np.asarray(mo.points)[-1] for mo in p.modes])
-                    errs[m].append(float(np.min(np.linalg.norm(ends - gt.xy[-1], axis=1))))
-                    hist = next(a for a in agents if a.id == s.target_id).history
-                    state = min(hist, key=lambda st: abs(st.t - s.t_now))
-                    fb_ends = np.array([np.asarray(points)[-1] for points, _ in
-                                        _core.physics_fallback(state, k, steps, dt)])
-                    errs_fb[m].append(float(np.min(np.linalg.norm(fb_ends - gt.xy[-1], axis=1))))
+            for m in args.keep:
+                tracks = []
+                for tr in sc.tracks:
+                    if tr.id == s.target_id:
+                        keep = np.asarray(tr.t) > s.t_now - m * dt + 1e-6
+                        tr = replace(tr, t=np.asarray(tr.t)[keep], xy=np.asarray(tr.xy)[keep],
+                                     yaw=np.asarray(tr.yaw)[keep], vxy=np.asarray(tr.vxy)[keep],
+                                     valid=np.asarray(tr.valid)[keep])
+                    tracks.append(tr)
+                agents = to_core_agents(tracks)
+                p = pred.predict(agents, s.t_now, [s.target_id], opts)[0]
+                ends = np.array([np.asarray(mo.points)[-1] for mo in p.modes])
+                errs[m].append(float(np.min(np.linalg.norm(ends - gt.xy[-1], axis=1))))
+            # The fallback reads the state at t_now only, which every cut keeps.
+            hist = next(a for a in agents if a.id == s.target_id).history
+            state = min(hist, key=lambda st: abs(st.t - s.t_now))
+            fb_ends = np.array([np.asarray(points)[-1] for points, _ in _core.physics_fallback(state, k, steps, dt)])
+            errs_fb.append(float(np.min(np.linalg.norm(fb_ends - gt.xy[-1], axis=1))))
         for m in args.keep:
             rows[m][loc] = (np.mean(errs[m]), len(errs[m]))
-            fallback[m][loc] = np.mean(errs_fb[m])
+        fallback[loc] = np.mean(errs_fb)
         print(f"{loc} done", file=sys.stderr, flush=True)
     print(f"minFDE{k} (m) of `{args.weights.name}` with the target's history cut to its m most recent states")
     print()
@@ -84,7 +82,7 @@ def main() -> int:
     print("|---|" + "---:|" * len(args.locations))
     for m in args.keep:
         print(f"| {m} | " + " | ".join(f"{rows[m][loc][0]:.2f}" for loc in args.locations) + " |")
-    print(f"| physics fallback, {k} modes | " + " | ".join(f"{fallback[args.keep[-1]][loc]:.2f}" for loc in args.locations) + " |")
+    print(f"| physics fallback, {k} modes | " + " | ".join(f"{fallback[loc]:.2f}" for loc in args.locations) + " |")
     print()
     print("windows: " + ", ".join(f"{loc} {rows[args.keep[0]][loc][1]}" for loc in args.locations))
     return 0

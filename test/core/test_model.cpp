@@ -229,10 +229,8 @@ RasterCase raster_case(const Fixture& fx) {
 TEST(Model, LaneScoresAndRasterFeaturesMatchScalarReference) {
   const Fixture& fx = fixture();
   const ModelConfig& cfg = fx.cfg;
-  RasterCase rc = raster_case(fx);
-  const Features& f = rc.f;
-  const Workspace& ws = rc.ws;
-  const WeightsFile& wf = rc.wf;
+  const RasterCase rc = raster_case(fx);
+  const auto& [f, ws, wf] = rc;
   const auto ls_w = wf.at("lane_score.weight").data, ls_b = wf.at("lane_score.bias").data;
   for (int l = 0; l < f.num_lanes; ++l) {
     double s = ls_b[0];
@@ -249,9 +247,8 @@ TEST(Model, LaneScoresAndRasterFeaturesMatchScalarReference) {
 TEST(Model, ImageConnectionCellHeadAndHeatmapMatchScalarReference) {
   const Fixture& fx = fixture();
   const ModelConfig& cfg = fx.cfg;
-  RasterCase rc = raster_case(fx);
-  const Features& f = rc.f;
-  const Workspace& ws = rc.ws;
+  const RasterCase rc = raster_case(fx);
+  const Workspace& ws = rc.ws;  // the features are not read here
   const WeightsFile& wf = rc.wf;
   auto W = [&](const std::string& n) { return wf.at(n).data; };
   const int Rc = cfg.raster_channels;
