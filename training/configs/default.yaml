@@ -43,6 +43,8 @@ train:
 
 loss:
   heatmap_sigma: 1.0    # metres, Gaussian target around the ground-truth end point
+  heatmap_reduction: pixel_mean  # pixel_mean: Eq. 1's 1/P; sample_sum: summed over each sample's
+                        # pixels (P times the gradient; losses.py, docs/training.md)
   lane_weight: 1.0e-2   # lane BCE coefficient (paper)
   traj_weight: 1.0
   force_positive_lanes: true   # training: lanes holding the ground truth always reach the top-k

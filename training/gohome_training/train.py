@@ -331,7 +331,7 @@ _RESUME_FREE_KEYS = {"resume", "out_dir", "train.epochs", "train.max_steps", "tr
                      "samples.cache_workers"}
 # Keys added after runs were checkpointed, with the value that behaves as before: a checkpoint
 # without the key resumes under that value.
-_ADDED_KEY_DEFAULTS = {"samples.history_cut": 0.0}
+_ADDED_KEY_DEFAULTS = {"samples.history_cut": 0.0, "loss.heatmap_reduction": "pixel_mean"}
 
 
 def _flat(cfg: Mapping, prefix: str = "") -> Dict[str, object]:
@@ -524,7 +524,8 @@ class _Trainer:
         torch.manual_seed(int(cfg["seed"]))  # same initial weights on every rank
         self.model = GOHOME(mcfg)
         self.loss_fn = GohomeLoss(self.model.grid, sigma=float(lcfg["heatmap_sigma"]),
-                                  lane_weight=float(lcfg["lane_weight"]), traj_weight=float(lcfg["traj_weight"]))
+                                  lane_weight=float(lcfg["lane_weight"]), traj_weight=float(lcfg["traj_weight"]),
+                                  heatmap_reduction=str(lcfg["heatmap_reduction"]))
         self.step_module: nn.Module = TrainStep(self.model, self.loss_fn,
                                                 bool(lcfg["force_positive_lanes"])).to(self.device)
         if self.world > 1:  # every parameter takes part in every step

@@ -150,3 +150,35 @@ def test_training_loss_equals_dense_loss_on_the_model(small_cfg):
             assert gs is None, name
             continue
         torch.testing.assert_close(gs, gd, rtol=1e-5, atol=1e-6 * scale, msg=name)
+
+
+def test_sample_sum_reduction_scales_the_heatmap_term_only(small_cfg):
+    """loss.heatmap_reduction=sample_sum: the total's heatmap term is P times the pixel mean (the
+    logged `heatmap` stays the pixel mean), the lane and trajectory terms are unchanged, and the
+    heatmap head's gradient is P times pixel_mean's. An unknown reduction is refused."""
+    import numpy as np
+    from gohome_training.data import collate
+    from gohome_training.losses import GohomeLoss
+    from gohome_training.modules.gohome import GOHOME
+    from test_model import random_item
+    torch.manual_seed(0)
+    rng = np.random.default_rng(4)
+    model = GOHOME(small_cfg)
+    batch = collate([random_item(rng, small_cfg, n_lanes=n, n_agents=3) for n in (8, 13)])
+    out = model(batch, 2.0 * batch["lane_positive"])
+    traj = batch["gt_future"] + 0.5
+    mean = GohomeLoss(model.grid)(out, batch, traj)
+    summed = GohomeLoss(model.grid, heatmap_reduction="sample_sum")(out, batch, traj)
+    pixels = model.grid.pixels
+    for key in ("heatmap", "lane", "traj"):
+        assert summed[key].item() == pytest.approx(mean[key].item(), rel=1e-6), key
+    rest = 1e-2 * mean["lane"] + mean["traj"]
+    assert mean["loss"].item() == pytest.approx((mean["heatmap"] + rest).item(), rel=1e-5)
+    assert summed["loss"].item() == pytest.approx((pixels * mean["heatmap"] + rest).item(), rel=1e-5)
+    head = model.cell_out.weight  # reached by the heatmap term only
+    g_mean, = torch.autograd.grad(mean["loss"], head, retain_graph=True)
+    g_sum, = torch.autograd.grad(summed["loss"], head)
+    assert g_mean.abs().max() > 0
+    torch.testing.assert_close(g_sum, pixels * g_mean, rtol=1e-4, atol=0.0)
+    with pytest.raises(ValueError, match="heatmap_reduction"):
+        GohomeLoss(model.grid, heatmap_reduction="mean")

@@ -13,6 +13,15 @@ Training computes it sparsely (focal_loss_sparse, same value): a pixel with Y = 
 contributes the constant eps^2 log(1 - eps) and no gradient, so only the heatmap support and the
 pixels where the float32 Gaussian is non-zero (a window around the ground truth) are evaluated.
 
+Heatmap loss reduction (`loss.heatmap_reduction`): `pixel_mean` is Eq. 1 as written (1/P, P = H*W).
+Its gradient is then about 1/P of a per-pixel term: measured on the 10-location model
+(docs/training.md, "The heatmap loss's share of the gradient"), the lane BCE at weight 1e-2 gave
+the shared encoders about 30 times the heatmap loss's gradient, so the auxiliary loss drove
+them, and the heatmap head's gradients (about 3e-8 an element) were of the order of Adam's eps.
+`sample_sum` sums over each sample's pixels instead (CenterNet's focal loss, which Eq. 1 follows,
+divides by the number of objects, here one per sample): the same minimum, P times the gradient.
+The `heatmap` value logged stays the pixel mean either way, so runs compare.
+
 Lane BCE: positives are the kept lanes whose piece polygon contains the ground-truth end point
 (LaneGraph.pieces_containing), mean over valid lanes, weight 1e-2 (paper).
 
@@ -138,11 +147,19 @@ def trajectory_loss(pred: torch.Tensor, gt: torch.Tensor) -> torch.Tensor:
     return F.smooth_l1_loss(pred, gt, beta=1.0)
 
 
+HEATMAP_REDUCTIONS = ("pixel_mean", "sample_sum")
+
+
 class GohomeLoss(torch.nn.Module):
     def __init__(self, grid: _core.HeatmapGeometry, sigma: float = DEFAULT_HEATMAP_SIGMA,
-                 lane_weight: float = 1e-2, traj_weight: float = 1.0):
+                 lane_weight: float = 1e-2, traj_weight: float = 1.0,
+                 heatmap_reduction: str = "pixel_mean"):
         super().__init__()
+        if heatmap_reduction not in HEATMAP_REDUCTIONS:
+            raise ValueError(f"loss.heatmap_reduction must be one of {sorted(HEATMAP_REDUCTIONS)}, "
+                             f"not {heatmap_reduction!r}")
         self.grid = grid
+        self.heatmap_scale = float(grid.pixels) if heatmap_reduction == "sample_sum" else 1.0
         self.sigma = float(sigma)
         self.lane_weight = float(lane_weight)
         self.traj_weight = float(traj_weight)
@@ -158,5 +175,5 @@ class GohomeLoss(torch.nn.Module):
                                  target_values, batch["gt_pixel"].shape[0], self.grid.pixels)
         lane = lane_bce(out["lane_scores"], batch["lane_positive"], batch["lane_mask"])
         traj = trajectory_loss(trajectories, batch["gt_future"])
-        total = heat + self.lane_weight * lane + self.traj_weight * traj
+        total = self.heatmap_scale * heat + self.lane_weight * lane + self.traj_weight * traj
         return dict(loss=total, heatmap=heat.detach(), lane=lane.detach(), traj=traj.detach())

@@ -1,0 +1,28 @@
+# A fine-tune of the bundled model's run (interaction10.yaml, epoch 48) with the heatmap loss
+# summed over each sample's pixels (loss.heatmap_reduction: sample_sum) instead of Eq. 1's pixel
+# mean. With the pixel mean, the lane BCE (weight 1e-2) gave the shared encoders about 30 times the
+# heatmap loss's gradient (docs/training.md, "The heatmap loss's share of the gradient"); summed,
+# the heatmap loss drives them. Same data and windows; a fresh Adam; 6 epochs of 50000 windows,
+# the learning rate 2.5e-4 halved after epochs 2 and 4.
+#   cd training && torchrun --standalone --nproc_per_node 2 -m gohome_training.train \
+#     --config configs/interaction10_balanced.yaml out_dir=../models/runs/interaction10_balanced resume=auto
+seed: 2
+data: splits:train
+val_data: splits:val
+init_from: ../models/runs/interaction10/checkpoint_last.pt
+samples:
+  stride: 10
+loss:
+  heatmap_reduction: sample_sum
+train:
+  epochs: 6
+  samples_per_epoch: 50000
+  batch_size: 32
+  lr: 2.5e-4
+  lr_milestones: [2, 4]
+  num_workers: 0
+  threads: 1
+  checkpoint_minutes: 5
+eval:
+  windows: 2000
+  max_samples: 2000
