@@ -74,12 +74,16 @@ def table(rows: List[tuple]) -> str:
 
 
 def plot_curves(run_dirs: Sequence[Path], out: Path) -> bool:
-    """Training loss and validation minFDE6 against windows seen, per run."""
+    """The heatmap focal loss (Eq. 1, pixel mean, whatever loss.heatmap_reduction trained it) on
+    training and validation, and validation minFDE6, against windows seen. The runs are stages of
+    one training, in order: each is drawn from where the one before it ended."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
     any_run = False
+    offset = 0.0
+    later: List[float] = []  # losses after each run's first epoch, which starts far above the rest
     for run in run_dirs:
         f = run / "metrics.jsonl"
         if not f.exists():
@@ -88,18 +92,21 @@ def plot_curves(run_dirs: Sequence[Path], out: Path) -> bool:
         rows = [r for r in rows if "train/samples_seen" in r]
         if not rows:
             continue
-        seen = [r["train/samples_seen"] / 1e3 for r in rows]
-        axes[0].plot(seen, [r["train/loss"] for r in rows], "o-", label=f"{run.name} train")
-        if "val/loss" in rows[0]:
-            axes[0].plot(seen, [r["val/loss"] for r in rows], "s--", label=f"{run.name} val")
+        seen = [offset + r["train/samples_seen"] / 1e3 for r in rows]
+        axes[0].plot(seen, [r["train/heatmap"] for r in rows], "o-", ms=3, label=f"{run.name} train")
+        if "val/heatmap" in rows[0]:
+            axes[0].plot(seen, [r["val/heatmap"] for r in rows], "s--", ms=3, label=f"{run.name} val")
         if "val/minFDE6" in rows[0]:
-            axes[1].plot(seen, [r["val/minFDE6"] for r in rows], "o-", label=f"{run.name} val minFDE6")
+            axes[1].plot(seen, [r["val/minFDE6"] for r in rows], "o-", ms=3, label=f"{run.name} val minFDE6")
+        later += [r[k] for r in rows[1:] for k in ("train/heatmap", "val/heatmap") if k in r]
+        offset = seen[-1]
         any_run = True
     if not any_run:
         plt.close(fig)
         return False
-    axes[0].set_yscale("log")  # the first epoch's mean is far above the rest
-    for ax, title in zip(axes, ("loss (focal + lane + trajectory), log scale", "validation minFDE6 (m)")):
+    if later:
+        axes[0].set_ylim(0.95 * min(later), 1.1 * max(later))
+    for ax, title in zip(axes, ("heatmap focal loss (Eq. 1, pixel mean)", "validation minFDE6 (m)")):
         ax.set_title(title)
         ax.set_xlabel("training windows seen (thousands)")
         ax.grid(alpha=0.3)
@@ -546,10 +553,13 @@ def main() -> int:
         text += av2_text(av2)
     if curves:
         text += ["## Learning curve", "",
-                 "Training loss (mean over each epoch of 50000 windows) and validation minFDE6 (2000 "
+                 "The heatmap focal loss (Eq. 1 as a pixel mean; the mean over each epoch of 50000 "
+                 "training windows, and on the validation windows) and validation minFDE6 (2000 "
                  "validation windows evenly spaced over the validation files, all datasets, at the "
                  "training default settings: top_k 20, radius 1.8 m, no mean-shift steps) against the "
-                 "training windows seen.", "", "![learning curve](img/training_curves.png)", ""]
+                 "training windows seen; the runs (" + ", ".join(r.name for r in args.runs) + ") are "
+                 "the stages of the training, each drawn from where the one before it ended.", "",
+                 "![learning curve](img/training_curves.png)", ""]
     if heat:
         text += ["## Heatmap examples (validation)", "",
                  "Log-scale heatmap, history (cyan), ground truth (green), the K trajectories (white, "

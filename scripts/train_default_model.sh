@@ -1,14 +1,17 @@
 #!/usr/bin/env bash
-# Trains the bundled default model (training/configs/interaction10.yaml: all 10 INTERACTION
-# locations plus the CommonRoad and ScenarioNet training files) and, once the run is complete,
-# chooses its sampler settings on validation and regenerates docs/tuning.md and docs/results.md.
+# Trains the bundled default model in two stages, training/configs/interaction10.yaml (all 10
+# INTERACTION locations plus the CommonRoad and ScenarioNet training files, 48 epochs) and then
+# interaction10_balanced.yaml (6 epochs from its end, the heatmap loss summed per sample), and
+# once both are complete chooses the sampler settings on validation and regenerates
+# docs/tuning.md and docs/results.md.
 #
 #   scripts/train_default_model.sh [--budget 150m] [OUT_DIR]
 #
-# OUT_DIR (default: models/runs, in the repository) gets interaction10/, whose
-# checkpoint_last.pt (weights, Adam state, position in the run; about 5 MB, overwritten in place)
-# and metrics.jsonl are all a resume needs: commit them, and the same command goes on from there on
-# any machine. Epoch checkpoints and TensorBoard logs beside them are not tracked.
+# OUT_DIR (default: models/runs, in the repository) gets interaction10/ and
+# interaction10_balanced/, whose checkpoint_last.pt (weights, Adam state, position in the run;
+# about 5 MB, overwritten in place) and metrics.jsonl are all a resume needs: commit them, and the
+# same command goes on from there on any machine. Epoch checkpoints and TensorBoard logs beside
+# them are not tracked.
 # --budget (minutes, or with a unit: 150m, 2h): wall-clock time for this call. Training stops
 # cleanly when it is spent (checkpoint written) and the script exits with status 75; run it again
 # to go on, to the result an uninterrupted run gets. A checkpoint is written every 5 minutes too.
@@ -21,7 +24,7 @@
 # this script (training/tests/test_recipe_smoke.py).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-usage() { sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; }
 budget=""
 out=""
 while [ $# -gt 0 ]; do
@@ -56,15 +59,19 @@ export GOHOME_CACHE_DIR="$cache"  # tune_sampler.py and make_results.py read the
 procs="${GOHOME_TRAIN_PROCS:-2}"
 device="${GOHOME_TRAIN_DEVICE:-cpu}"
 run_dir="$out/interaction10"
-config=(--config configs/interaction10.yaml "samples.cache_dir=$cache" "train.device=$device"
-        train.progress=false resume=auto)
+stage2_dir="$out/interaction10_balanced"
+common=("samples.cache_dir=$cache" "train.device=$device" train.progress=false resume=auto)
+config=(--config configs/interaction10.yaml "${common[@]}")
+config2=(--config configs/interaction10_balanced.yaml "${common[@]}" "init_from=$run_dir/checkpoint_last.pt")
 tune_args=()
 results_args=()
 dest="$root"   # where models/ and docs/ are written
 if [ "${GOHOME_RECIPE_SMOKE:-0}" = 1 ]; then
-  config+=(train.epochs=2 train.samples_per_epoch=32 train.batch_size=8 'train.lr_milestones=[1]'
-           eval.windows=16 eval.max_samples=16 'data=splits:train,locations=DR_USA_Roundabout_EP'
-           'val_data=splits:val,locations=DR_USA_Roundabout_EP')
+  smoke=(train.epochs=2 train.samples_per_epoch=32 train.batch_size=8 'train.lr_milestones=[1]'
+         eval.windows=16 eval.max_samples=16 'data=splits:train,locations=DR_USA_Roundabout_EP'
+         'val_data=splits:val,locations=DR_USA_Roundabout_EP')
+  config+=("${smoke[@]}")
+  config2+=("${smoke[@]}")
   tune_args=(--data splits:val,locations=DR_USA_Roundabout_EP --windows 24 --top-k 12 16 --radius 1.4 1.8 --mean-shift-steps 0 3)
   results_args=(--windows 24 --stride 300 --locations DR_USA_Roundabout_EP --no-torch)
   dest="$out/install"
@@ -77,34 +84,40 @@ remaining() {  # minutes of the budget left, or nothing without a budget
 
 gohome-cache "${config[@]}" --workers "$(nproc)"
 
-left="$(remaining)"
-budget_arg=()
-[ -z "$left" ] || budget_arg=("train.budget_minutes=$left")
 if [ "$device" != cpu ] || [ "$procs" = 1 ]; then
   train=(gohome-train)
 else
   train=(torchrun --standalone --nproc_per_node "$procs" -m gohome_training.train)
 fi
-# Whether the run is complete is read from its summary.json (torchrun reports a rank's exit status
-# 75, budget spent, as 1), removed first so that a crash cannot pass for a finished run.
-rm -f "$run_dir/summary.json"
-rc=0
-"${train[@]}" "${config[@]}" out_dir="$run_dir" "${budget_arg[@]}" || rc=$?
-complete="$(python3 -c "import json, sys; print(json.load(open(sys.argv[1]))['complete'])" \
-            "$run_dir/summary.json" 2>/dev/null || echo missing)"
-if [ "$complete" = False ]; then
-  echo "train_default_model.sh: the budget is spent; $run_dir/checkpoint_last.pt holds the run so far." \
-       "Run the same command again to go on." >&2
-  exit 75
-fi
-if [ "$rc" != 0 ] || [ "$complete" != True ]; then
-  echo "train_default_model.sh: training failed (exit status $rc)" >&2
-  exit "$(( rc == 0 ? 1 : rc ))"
-fi
+# train_stage DIR CONFIG...: trains one stage into DIR within what is left of the budget; exits
+# 75 when the budget is spent first. Whether the stage is complete is read from its summary.json
+# (torchrun reports a rank's exit status 75, budget spent, as 1), removed first so that a crash
+# cannot pass for a finished run. A complete stage is re-entered at no cost.
+train_stage() {
+  local dir="$1"; shift
+  local left budget_arg=() rc=0 complete
+  left="$(remaining)"
+  [ -z "$left" ] || budget_arg=("train.budget_minutes=$left")
+  rm -f "$dir/summary.json"
+  "${train[@]}" "$@" out_dir="$dir" "${budget_arg[@]}" || rc=$?
+  complete="$(python3 -c "import json, sys; print(json.load(open(sys.argv[1]))['complete'])" \
+              "$dir/summary.json" 2>/dev/null || echo missing)"
+  if [ "$complete" = False ]; then
+    echo "train_default_model.sh: the budget is spent; $dir/checkpoint_last.pt holds the run so far." \
+         "Run the same command again to go on." >&2
+    exit 75
+  fi
+  if [ "$rc" != 0 ] || [ "$complete" != True ]; then
+    echo "train_default_model.sh: training $dir failed (exit status $rc)" >&2
+    exit "$(( rc == 0 ? 1 : rc ))"
+  fi
+}
+train_stage "$run_dir" "${config[@]}"
+train_stage "$stage2_dir" "${config2[@]}"
 
-# The run is complete: sampler settings on validation, the default model, its docs.
+# Both stages are complete: sampler settings on validation, the default model, its docs.
 untuned="$out/interaction10_untuned.safetensors"
-gohome-export --checkpoint "$run_dir/checkpoint_last.pt" --out "$untuned"
+gohome-export --checkpoint "$stage2_dir/checkpoint_last.pt" --out "$untuned"
 python "$root/scripts/tune_sampler.py" --models "$untuned" --miss 2.0 1.4 1.8 2.2 2.6 \
   "${tune_args[@]}" --out "$out/tuning.md" --json "$out/tuning.json" > "$out/tune.log" 2>&1
 # The lowest validation minFDE6 among the settings with MR6 <= 4 % (the project's target; all
@@ -113,7 +126,7 @@ choice="$(python "$root/scripts/choose_settings.py" "$out/tuning.json")"
 read -r _ TOP_K RADIUS STEPS <<< "$choice"
 echo "default model: top_k=$TOP_K sampler_radius=$RADIUS sampler_mean_shift_steps=$STEPS"
 default_model="$dest/models/gohome_interaction.safetensors"
-gohome-export --checkpoint "$run_dir/checkpoint_last.pt" \
+gohome-export --checkpoint "$stage2_dir/checkpoint_last.pt" \
   --set "top_k=$TOP_K" "sampler_radius=$RADIUS" "sampler_mean_shift_steps=$STEPS" --out "$default_model"
 {
   echo "# Sampler settings on the validation split"
@@ -123,5 +136,5 @@ gohome-export --checkpoint "$run_dir/checkpoint_last.pt" \
   echo
   sed "s/^# Sampler settings on the validation split/## The grid/" "$out/tuning.md"
 } > "$dest/docs/tuning.md"
-python "$root/scripts/make_results.py" --models "$default_model" --runs "$run_dir" \
+python "$root/scripts/make_results.py" --models "$default_model" --runs "$run_dir" "$stage2_dir" \
   --out "$dest/docs/results.md" "${results_args[@]}"

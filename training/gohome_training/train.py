@@ -324,11 +324,12 @@ class WindowOrder(torch.utils.data.Sampler):
 
 
 # Keys that may differ between a run and its resumption: they change where, how fast or how
-# long it runs, not what one epoch computes.
+# long it runs, not what one epoch computes (init_from: a resumed run takes its weights from the
+# checkpoint, not from there).
 _RESUME_FREE_KEYS = {"resume", "out_dir", "train.epochs", "train.max_steps", "train.progress",
                      "train.device", "train.num_workers", "train.threads", "train.log_every",
                      "train.budget_minutes", "train.checkpoint_minutes", "samples.cache_dir",
-                     "samples.cache_workers"}
+                     "samples.cache_workers", "init_from"}
 # Keys added after runs were checkpointed, with the value that behaves as before: a checkpoint
 # without the key resumes under that value.
 _ADDED_KEY_DEFAULTS = {"samples.history_cut": 0.0, "loss.heatmap_reduction": "pixel_mean"}

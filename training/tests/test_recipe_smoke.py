@@ -1,5 +1,5 @@
 """scripts/train_default_model.sh at toy scale (GOHOME_RECIPE_SMOKE=1, one INTERACTION location):
-the feature cache, the budgeted training in 2 processes, the tuning, the choice, the export and the
+the feature cache, the budgeted training of both stages in 2 processes, the tuning, the choice, the export and the
 docs, into a temporary directory; the bundled files in the repository stay untouched. A run cut
 by its budget exits 75 and the same command finishes it, with the weights of an uninterrupted run.
 A few minutes on 2 cores."""
@@ -55,11 +55,15 @@ def test_recipe_runs_end_to_end_at_toy_scale(tmp_path):
     whole = tmp_path / "whole"
     again = recipe(whole, env)
     assert again.returncode == 0, again.stdout[-3000:] + again.stderr[-3000:]
-    a = torch.load(out / "interaction10" / "checkpoint_last.pt", map_location="cpu", weights_only=False)
-    b = torch.load(whole / "interaction10" / "checkpoint_last.pt", map_location="cpu", weights_only=False)
-    assert a["global_step"] == b["global_step"] == 4  # 2 epochs of 32 windows, batch 8, 2 processes
-    for name, value in b["model"].items():
-        np.testing.assert_array_equal(a["model"][name].numpy(), value.numpy(), err_msg=name)
+    for stage in ("interaction10", "interaction10_balanced"):
+        a = torch.load(out / stage / "checkpoint_last.pt", map_location="cpu", weights_only=False)
+        b = torch.load(whole / stage / "checkpoint_last.pt", map_location="cpu", weights_only=False)
+        assert a["global_step"] == b["global_step"] == 4  # 2 epochs of 32 windows, batch 8, 2 processes
+        for name, value in b["model"].items():
+            np.testing.assert_array_equal(a["model"][name].numpy(), value.numpy(), err_msg=f"{stage} {name}")
+    final = a  # the second stage: the heatmap loss summed per sample, from the first stage's end
+    assert final["config"]["loss"]["heatmap_reduction"] == "sample_sum"
+    assert final["config"]["init_from"] == str(out / "interaction10" / "checkpoint_last.pt")
 
     # The choice the script installed is the one choose_settings.py makes from the tuning table.
     choice = subprocess.run([sys.executable, str(ROOT / "scripts" / "choose_settings.py"), str(out / "tuning.json")],
@@ -71,8 +75,8 @@ def test_recipe_runs_end_to_end_at_toy_scale(tmp_path):
     cfg = _core.WeightsFile.load(str(default_file)).config  # the C++ reader accepts the file
     assert (cfg.top_k, cfg.sampler_radius, cfg.sampler_mean_shift_steps) == (int(top_k), float(radius), int(steps))
     tensors = load_file(str(default_file))
-    assert set(tensors) == set(a["model"])
-    for name, value in a["model"].items():
+    assert set(tensors) == set(final["model"])
+    for name, value in final["model"].items():
         np.testing.assert_array_equal(tensors[name], value.numpy(), err_msg=name)
     rows = json.loads((out / "tuning.json").read_text())
     assert {r["mean_shift_steps"] for r in rows} == {0, 3}  # the smoke grid reached tune_sampler
@@ -82,5 +86,6 @@ def test_recipe_runs_end_to_end_at_toy_scale(tmp_path):
     assert "| DR_USA_Roundabout_EP |" in results and "all locations, pooled" in results
     assert "constant velocity" in results and "previous model" in results
     assert (out / "install" / "docs" / "img" / "training_curves.png").stat().st_size > 0
-    lines = (out / "interaction10" / "metrics.jsonl").read_text().splitlines()
-    assert [json.loads(l)["epoch"] for l in lines] == [1, 2]  # one record per epoch, over 2 calls
+    for stage in ("interaction10", "interaction10_balanced"):  # a record per epoch (stage 1 over 2 calls)
+        lines = (out / stage / "metrics.jsonl").read_text().splitlines()
+        assert [json.loads(l)["epoch"] for l in lines] == [1, 2], stage
