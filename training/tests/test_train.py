@@ -198,9 +198,24 @@ def test_resume_refuses_another_config_and_skips_a_finished_run(tmp_path, small_
     other = small_train_cfg(tmp_path, "train.epochs=2", "train.lr=5.0e-4", "resume=auto")
     with pytest.raises(ValueError, match=r"train\.lr: 0\.001 -> 0\.0005"):
         run(other, datasets=(small_dataset, None))
-    # The same run again: nothing to train, and no dataset needed to find that out.
-    again = run(small_train_cfg(tmp_path, "train.epochs=1", "train.max_steps=1", "resume=auto"), datasets=None)
+    # Another heatmap loss reduction is another run too.
+    summed = small_train_cfg(tmp_path, "train.epochs=2", "loss.heatmap_reduction=sample_sum", "resume=auto")
+    with pytest.raises(ValueError, match=r"loss\.heatmap_reduction: 'pixel_mean' -> 'sample_sum'"):
+        run(summed, datasets=(small_dataset, None))
+    # The same run again: nothing to train, and no dataset needed to find that out; where its
+    # first weights came from (init_from) does not matter to a resumed run.
+    again = run(small_train_cfg(tmp_path, "train.epochs=1", "train.max_steps=1", "resume=auto",
+                                "init_from=/elsewhere/first.pt"), datasets=None)
     assert again["global_step"] == 1 and [h["epoch"] for h in again["history"]] == [1]
+    # A checkpoint written before loss.heatmap_reduction existed resumes as pixel_mean, its behaviour.
+    import torch
+    ckpt = torch.load(tmp_path / "checkpoint_last.pt", map_location="cpu", weights_only=False)
+    del ckpt["config"]["loss"]["heatmap_reduction"]
+    torch.save(ckpt, tmp_path / "checkpoint_last.pt")
+    assert run(small_train_cfg(tmp_path, "train.epochs=1", "train.max_steps=1", "resume=auto"),
+               datasets=None)["global_step"] == 1
+    with pytest.raises(ValueError, match=r"loss\.heatmap_reduction: 'pixel_mean' -> 'sample_sum'"):
+        run(summed, datasets=(small_dataset, None))
     # A checkpoint cut short (a run killed while writing it, before saves were atomic) is named.
     (tmp_path / "checkpoint_last.pt").write_bytes(b"PK\x03\x04 truncated")
     with pytest.raises(RuntimeError, match="cannot read the checkpoint"):

@@ -17,7 +17,7 @@ Heatmap loss reduction (`loss.heatmap_reduction`): `pixel_mean` is Eq. 1 as writ
 Its gradient is then about 1/P of a per-pixel term: measured on the 10-location model
 (docs/training.md, "The heatmap loss's share of the gradient"), the lane BCE at weight 1e-2 gave
 the shared encoders 13 to 27 times the heatmap loss's gradient, so the auxiliary loss drove them
-(the heatmap heads' gradients were 3e-8 to 5e-7 an element, near Adam's eps of 1e-8).
+(the heatmap heads' gradients were 3e-8 to 5e-7 an element, 3 to 50 times Adam's eps of 1e-8).
 `sample_sum` sums over each sample's pixels instead (CenterNet's focal loss, which Eq. 1 follows,
 divides by the number of objects, here one per sample): the same minimum, P times the gradient.
 The `heatmap` value logged stays the pixel mean either way, so runs compare.
