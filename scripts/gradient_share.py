@@ -24,8 +24,7 @@ import numpy as np
 import torch
 
 from gohome_training import train as T
-from gohome_training.export import load_checkpoint, load_weights
-from gohome_training.losses.losses import focal_loss_sparse, gaussian_window, lane_bce
+from gohome_training.export import load_model
 
 
 def gradient_share(model, loss_fn, batches, cells) -> Dict[str, Dict[str, float]]:
@@ -38,11 +37,9 @@ def gradient_share(model, loss_fn, batches, cells) -> Dict[str, Dict[str, float]
     acc: Dict[str, Dict[str, List[float]]] = {g: {"heatmap": [], "lane": [], "heatmap_rms": []} for g in groups}
     for batch in batches:
         out = model(batch, 2.0 * batch["lane_positive"], cells(batch))
-        t_index, t_values = gaussian_window(batch["gt_pixel"], model.grid, loss_fn.sigma, loss_fn.centers)
-        heat = loss_fn.heatmap_scale * focal_loss_sparse(
-            out["heatmap_index"], out["heatmap_values"], t_index, t_values,
-            batch["gt_pixel"].shape[0], model.grid.pixels)
-        lane = loss_fn.lane_weight * lane_bce(out["lane_scores"], batch["lane_positive"], batch["lane_mask"])
+        terms = loss_fn.terms(out, batch)
+        heat = loss_fn.heatmap_scale * terms["heatmap"]
+        lane = loss_fn.lane_weight * terms["lane"]
         for term, value in (("heatmap", heat), ("lane", lane)):
             params = [p for ps in groups.values() for p in ps]
             grads = torch.autograd.grad(value, params, retain_graph=True, allow_unused=True)
@@ -76,12 +73,10 @@ def main(argv=None) -> int:
     torch.set_num_threads(1)
     cfg = T.load_config(args.config, args.overrides)
     mcfg = T.model_config(cfg.get("model"))
-    source = load_weights(args.weights) if args.weights.endswith(".safetensors") else load_checkpoint(args.weights)
     model = T.GOHOME(mcfg)
-    model.load_state_dict(source.state_dict())
+    model.load_state_dict(load_model(args.weights).state_dict())
     lcfg = cfg["loss"]
-    loss_fn = T.GohomeLoss(model.grid, sigma=float(lcfg["heatmap_sigma"]), lane_weight=float(lcfg["lane_weight"]),
-                           traj_weight=float(lcfg["traj_weight"]), heatmap_reduction=str(lcfg["heatmap_reduction"]))
+    loss_fn = T.GohomeLoss.from_config(model.grid, lcfg)
     train_ds, _ = T.build_datasets({**cfg, "val_data": None}, mcfg, progress=False)
     top_cells = T.TopLaneCells(T._base_dataset(train_ds), mcfg)
     rng = np.random.default_rng(args.seed)

@@ -8,23 +8,12 @@
 # committed): validation minFDE6 0.765 -> 0.699 m pooled (docs/results.md). By hand:
 #   cd training && torchrun --standalone --nproc_per_node 2 -m gohome_training.train \
 #     --config configs/interaction10_balanced.yaml out_dir=../models/runs/interaction10_balanced resume=auto
+base: interaction10.yaml   # its data, windows and evaluation
 seed: 2
-data: splits:train
-val_data: splits:val
 init_from: ../models/runs/interaction10/checkpoint_last.pt
-samples:
-  stride: 10
 loss:
   heatmap_reduction: sample_sum
 train:
   epochs: 6
-  samples_per_epoch: 50000
-  batch_size: 32
   lr: 2.5e-4
   lr_milestones: [2, 4]
-  num_workers: 0
-  threads: 1
-  checkpoint_minutes: 5
-eval:
-  windows: 2000
-  max_samples: 2000

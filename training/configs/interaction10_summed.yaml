@@ -9,22 +9,6 @@
 #   cd training && torchrun --standalone --nproc_per_node 2 -m gohome_training.train \
 #     --config configs/interaction10_summed.yaml out_dir=../models/runs/interaction10_summed \
 #     resume=auto train.progress=false train.budget_minutes=45
-seed: 0
-data: splits:train
-val_data: splits:val
-samples:
-  stride: 10
+base: interaction10.yaml   # everything but the loss's reduction
 loss:
   heatmap_reduction: sample_sum
-train:
-  epochs: 48
-  samples_per_epoch: 50000
-  batch_size: 32
-  lr: 1.0e-3
-  lr_milestones: [24, 32, 40, 44]
-  num_workers: 0
-  threads: 1
-  checkpoint_minutes: 5
-eval:
-  windows: 2000         # evenly spaced over the 46k validation windows: every file keeps its share
-  max_samples: 2000

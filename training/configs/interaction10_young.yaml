@@ -7,22 +7,12 @@
 # stays the default (models/MODEL_CARD.md, "New tracks").
 #   cd training && torchrun --standalone --nproc_per_node 2 -m gohome_training.train \
 #     --config configs/interaction10_young.yaml out_dir=../models/runs/interaction10_young resume=auto
+base: interaction10.yaml   # its data, windows and evaluation
 seed: 1
-data: splits:train
-val_data: splits:val
 init_from: ../models/runs/interaction10/checkpoint_last.pt
 samples:
-  stride: 10
   history_cut: 0.25
 train:
   epochs: 4
-  samples_per_epoch: 50000
-  batch_size: 32
   lr: 6.25e-5
   lr_milestones: []
-  num_workers: 0
-  threads: 1
-  checkpoint_minutes: 5
-eval:
-  windows: 2000
-  max_samples: 2000

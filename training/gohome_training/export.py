@@ -97,6 +97,11 @@ def load_checkpoint(path: str) -> GOHOME:
     return model
 
 
+def load_model(path: str) -> GOHOME:
+    """A torch model from an exported weights file (.safetensors) or a training checkpoint."""
+    return load_weights(path) if str(path).endswith(".safetensors") else load_checkpoint(path)
+
+
 # ---- golden vectors --------------------------------------------------------------------------
 def _np(a) -> list:
     if isinstance(a, torch.Tensor):

@@ -73,17 +73,37 @@ def apply_override(cfg: dict, item: str) -> None:
 
 
 def load_config(path: Optional[str] = None, overrides: Sequence[str] = ()) -> dict:
-    with open(path or DEFAULT_CONFIG) as f:
+    """A run config: default.yaml, then the file at path (which lists only what it changes, and may
+    name another config to build on with `base: FILE`, relative to its own folder), then the
+    key=value overrides."""
+    with open(DEFAULT_CONFIG) as f:
         cfg = yaml.safe_load(f)
     if path and Path(path).resolve() != DEFAULT_CONFIG:
-        # A user config may list only what it changes.
-        with open(DEFAULT_CONFIG) as f:
-            base = yaml.safe_load(f)
-        cfg = _merge(base, cfg)
+        cfg = _merge(cfg, _read_config_file(Path(path), ()))
     for item in overrides:
         apply_override(cfg, item)
     cfg["model"] = cfg.get("model") or {}
     return cfg
+
+
+def _read_config_file(path: Path, chain: Sequence[Path]) -> dict:
+    """A config file with its `base:` chain merged under it (the base key itself dropped)."""
+    path = path.resolve()
+    if path in chain:
+        raise ValueError(f"config {path}: `base:` loops: {' -> '.join(map(str, (*chain, path)))}")
+    with open(path) as f:
+        cfg = yaml.safe_load(f) or {}
+    if not isinstance(cfg, dict):
+        raise ValueError(f"config {path}: expected a mapping of keys, got {type(cfg).__name__}")
+    base = cfg.pop("base", None)
+    if base is None:
+        return cfg
+    if not isinstance(base, str) or not base:
+        raise ValueError(f"config {path}: `base:` must name a config file, got {base!r}")
+    base_path = path.parent / base
+    if not base_path.is_file():
+        raise ValueError(f"config {path}: base {base!r} not found (looked at {base_path})")
+    return _merge(_read_config_file(base_path, (*chain, path)), cfg)
 
 
 def _merge(base: dict, over: Mapping) -> dict:
@@ -238,8 +258,8 @@ def evaluate(model: GOHOME, loader, loss_fn: GohomeLoss, max_samples: int, miss_
 def _init_weights(model: GOHOME, path: str, mcfg: Mapping) -> None:
     """Starts from the weights of a checkpoint (.pt) or an exported .safetensors file, with a
     fresh optimizer and schedule (fine-tuning); the model config must be the same."""
-    from .export import load_checkpoint, load_weights
-    source = load_weights(path) if path.endswith(".safetensors") else load_checkpoint(path)
+    from .export import load_model
+    source = load_model(path)
     other = dict(source.cfg)
     diff = {k: (other.get(k), v) for k, v in mcfg.items() if other.get(k) != v}
     if diff:
@@ -524,9 +544,7 @@ class _Trainer:
 
         torch.manual_seed(int(cfg["seed"]))  # same initial weights on every rank
         self.model = GOHOME(mcfg)
-        self.loss_fn = GohomeLoss(self.model.grid, sigma=float(lcfg["heatmap_sigma"]),
-                                  lane_weight=float(lcfg["lane_weight"]), traj_weight=float(lcfg["traj_weight"]),
-                                  heatmap_reduction=str(lcfg["heatmap_reduction"]))
+        self.loss_fn = GohomeLoss.from_config(self.model.grid, lcfg)
         self.step_module: nn.Module = TrainStep(self.model, self.loss_fn,
                                                 bool(lcfg["force_positive_lanes"])).to(self.device)
         if self.world > 1:  # every parameter takes part in every step

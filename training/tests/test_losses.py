@@ -5,6 +5,9 @@ import torch
 
 from gohome_training.losses import focal_loss, gaussian_target, lane_bce
 from gohome_training._core import HeatmapGeometry
+from gohome_training.resources import config_dir
+
+CONFIGS = config_dir()
 
 
 def test_focal_loss_three_pixels_by_hand():
@@ -182,3 +185,25 @@ def test_sample_sum_reduction_scales_the_heatmap_term_only(small_cfg):
     torch.testing.assert_close(g_sum, pixels * g_mean, rtol=1e-4, atol=0.0)
     with pytest.raises(ValueError, match="heatmap_reduction"):
         GohomeLoss(model.grid, heatmap_reduction="mean")
+
+
+def test_from_config_reads_each_loss_key(small_cfg):
+    """GohomeLoss.from_config takes every weight from the run config's loss section: the shipped
+    default (pixel_mean) and the summed config differ in heatmap_scale only, and a changed weight
+    is read, not defaulted."""
+    from gohome_training.losses import GohomeLoss
+    from gohome_training.modules.gohome import GOHOME
+    from gohome_training.train import load_config
+    grid = GOHOME(small_cfg).grid
+    default = GohomeLoss.from_config(grid, load_config(str(CONFIGS / "default.yaml"), [])["loss"])
+    summed = GohomeLoss.from_config(grid, load_config(str(CONFIGS / "interaction10_summed.yaml"), [])["loss"])
+    assert default.heatmap_scale == 1.0
+    assert summed.heatmap_scale == float(grid.pixels)
+    for key in ("sigma", "lane_weight", "traj_weight"):
+        assert getattr(summed, key) == getattr(default, key), key
+    changed = load_config(str(CONFIGS / "default.yaml"), ["loss.lane_weight=0.25", "loss.heatmap_sigma=3.5",
+                                                  "loss.traj_weight=2.0"])["loss"]
+    loss = GohomeLoss.from_config(grid, changed)
+    assert (loss.lane_weight, loss.sigma, loss.traj_weight) == (0.25, 3.5, 2.0)
+    with pytest.raises(ValueError, match="heatmap_reduction"):
+        GohomeLoss.from_config(grid, {**changed, "heatmap_reduction": "sum"})

@@ -26,6 +26,47 @@ def test_config_overrides():
         load_config(None, ["train.epoch=3"])
 
 
+def test_config_base_chain(tmp_path):
+    """`base: FILE` builds a config on another (relative to its own folder): the nearer file wins
+    key by key, sections merge, the base key is dropped, overrides come last; a loop, a missing
+    base and a non-mapping file are refused with the file named."""
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "a.yaml").write_text("seed: 3\ntrain:\n  epochs: 7\n  lr: 0.5\n")
+    (tmp_path / "sub" / "b.yaml").write_text("base: ../a.yaml\ntrain:\n  lr: 0.25\n")
+    (tmp_path / "c.yaml").write_text("base: sub/b.yaml\nloss:\n  heatmap_reduction: sample_sum\n")
+    default = load_config(None)
+    cfg = load_config(str(tmp_path / "c.yaml"), ["train.epochs=9"])
+    assert "base" not in cfg
+    assert (cfg["seed"], cfg["train"]["epochs"], cfg["train"]["lr"]) == (3, 9, 0.25)
+    assert cfg["loss"]["heatmap_reduction"] == "sample_sum"
+    assert cfg["train"]["batch_size"] == default["train"]["batch_size"]  # from default.yaml
+    assert cfg["loss"]["lane_weight"] == default["loss"]["lane_weight"]
+    (tmp_path / "loop1.yaml").write_text("base: loop2.yaml\n")
+    (tmp_path / "loop2.yaml").write_text("base: loop1.yaml\n")
+    with pytest.raises(ValueError, match="loops"):
+        load_config(str(tmp_path / "loop1.yaml"))
+    (tmp_path / "orphan.yaml").write_text("base: nowhere.yaml\n")
+    with pytest.raises(ValueError, match="orphan.yaml.*nowhere.yaml"):
+        load_config(str(tmp_path / "orphan.yaml"))
+    (tmp_path / "list.yaml").write_text("- 1\n- 2\n")
+    with pytest.raises(ValueError, match="list.yaml.*mapping"):
+        load_config(str(tmp_path / "list.yaml"))
+
+
+def test_shipped_stage_configs_build_on_stage_one():
+    """The configs that name interaction10.yaml as base differ from it only where they say."""
+    from gohome_training.resources import config_dir
+    stage1 = load_config(str(config_dir() / "interaction10.yaml"))
+    summed = load_config(str(config_dir() / "interaction10_summed.yaml"))
+    assert summed["loss"]["heatmap_reduction"] == "sample_sum"
+    summed["loss"]["heatmap_reduction"] = stage1["loss"]["heatmap_reduction"]
+    assert summed == stage1
+    balanced = load_config(str(config_dir() / "interaction10_balanced.yaml"))
+    assert balanced["data"] == stage1["data"] and balanced["val_data"] == stage1["val_data"]
+    assert balanced["samples"] == stage1["samples"] and balanced["eval"] == stage1["eval"]
+    assert balanced["train"]["epochs"] == 6 and balanced["train"]["batch_size"] == 32
+
+
 @pytest.mark.slow
 def test_loss_goes_down(tmp_path, small_dataset):
     cfg = small_train_cfg(tmp_path, "train.epochs=100", "train.max_steps=40", "train.lr_milestones=[1000]")

@@ -166,14 +166,28 @@ class GohomeLoss(torch.nn.Module):
         self.register_buffer("centers", torch.as_tensor(grid.centers(), dtype=torch.float32),
                              persistent=False)
 
-    def forward(self, out: Mapping[str, torch.Tensor], batch: Mapping[str, torch.Tensor],
-                trajectories: torch.Tensor) -> Dict[str, torch.Tensor]:
-        """out: model forward; trajectories (B, T, 2) completed from the ground-truth end points."""
+    @classmethod
+    def from_config(cls, grid: _core.HeatmapGeometry, lcfg: Mapping) -> "GohomeLoss":
+        """From a run config's loss section (heatmap_sigma, lane_weight, traj_weight,
+        heatmap_reduction)."""
+        return cls(grid, sigma=float(lcfg["heatmap_sigma"]), lane_weight=float(lcfg["lane_weight"]),
+                   traj_weight=float(lcfg["traj_weight"]), heatmap_reduction=str(lcfg["heatmap_reduction"]))
+
+    def terms(self, out: Mapping[str, torch.Tensor],
+              batch: Mapping[str, torch.Tensor]) -> Dict[str, torch.Tensor]:
+        """The heatmap focal loss (pixel mean, Eq. 1) and the lane BCE, unweighted, with their graphs."""
         target_index, target_values = gaussian_window(batch["gt_pixel"], self.grid, self.sigma,
                                                       self.centers)
         heat = focal_loss_sparse(out["heatmap_index"], out["heatmap_values"], target_index,
                                  target_values, batch["gt_pixel"].shape[0], self.grid.pixels)
         lane = lane_bce(out["lane_scores"], batch["lane_positive"], batch["lane_mask"])
+        return dict(heatmap=heat, lane=lane)
+
+    def forward(self, out: Mapping[str, torch.Tensor], batch: Mapping[str, torch.Tensor],
+                trajectories: torch.Tensor) -> Dict[str, torch.Tensor]:
+        """out: model forward; trajectories (B, T, 2) completed from the ground-truth end points."""
+        t = self.terms(out, batch)
+        heat, lane = t["heatmap"], t["lane"]
         traj = trajectory_loss(trajectories, batch["gt_future"])
         total = self.heatmap_scale * heat + self.lane_weight * lane + self.traj_weight * traj
         return dict(loss=total, heatmap=heat.detach(), lane=lane.detach(), traj=traj.detach())
