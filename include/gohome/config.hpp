@@ -60,6 +60,11 @@ struct ModelConfig {
   int mlp_hidden = 64;
   double feature_scale = 0.1;  // metres -> model units
   std::vector<std::string> classes = {"vehicle"};  // agent classes the model covers
+  // Where the lane encoder sees each lane: "target" (the paper: in the target's frame, so every
+  // target encodes its lanes anew) or "lane" (in the lane's own frame, a function of the map only,
+  // then joined with the lane's pose in the target's frame; docs/architecture.md). Optional on
+  // read: files written before it have "target".
+  std::string lane_frame = "target";
 
   int raster_rows() const { return static_cast<int>(raster_length / raster_resolution + 0.5); }
   int raster_cols() const { return static_cast<int>(raster_width / raster_resolution + 0.5); }

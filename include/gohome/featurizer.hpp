@@ -59,6 +59,11 @@ class Featurizer {
   // Buffers are sized for max(n, top_k) lanes once. Throws InputError on a lane out of range.
   void raster_cells(const LaneGraph& graph, const Features& f, const int* lanes, int n,
                     RasterCells& out) const;
+  // One piece's lane_points row in the piece's own frame (origin at its first point, x along its
+  // first tangent): lane_points of a target whose pose is that point and heading, a function of
+  // the map only, so it can be computed once per map. out: lane_points * 5 floats. Throws
+  // InputError on a piece out of range.
+  void piece_local_points(const LaneGraph& graph, int piece, float* out) const;
   // Training augmentation for young tracks: the features as if the target's track had begun
   // keep - 1 steps before t_now (keep in [1, hist_steps]). Its older steps are cleared in row 0
   // of agent_feats and in target_hist, as featurize() writes states it cannot find; the lanes and

@@ -24,6 +24,9 @@ struct RealField {
   double ModelConfig::*member;
 };
 constexpr const char* kClassesKey = "classes";
+// Added after format 1 files were written: absent means the value those files ran with.
+constexpr const char* kLaneFrameKey = "lane_frame";
+constexpr const char* kLaneFrameAbsent = "target";
 
 const IntField kIntFields[] = {
     {"format_version", &ModelConfig::format_version},
@@ -141,6 +144,8 @@ void ModelConfig::validate() const {
   if (raster_cells_now > L::max_raster_cells)
     fail("raster_length", "times 'raster_width' gives " + std::to_string(static_cast<long long>(raster_cells_now)) +
                               " raster cells, above the bound " + std::to_string(L::max_raster_cells) + " (ConfigLimits)");
+  if (lane_frame != "target" && lane_frame != "lane")
+    fail(kLaneFrameKey, "must be \"target\" or \"lane\" (got \"" + lane_frame + "\")");
   if (classes.empty()) fail(kClassesKey, "must list at least one agent class");
   for (const auto& c : classes)
     if (c.empty()) fail(kClassesKey, "must not contain an empty name");
@@ -151,6 +156,7 @@ std::string ModelConfig::to_json() const {
   for (const auto& f : kIntFields) j[f.name] = this->*f.member;
   for (const auto& f : kRealFields) j[f.name] = this->*f.member;
   j[kClassesKey] = classes;
+  j[kLaneFrameKey] = lane_frame;
   return j.dump();
 }
 
@@ -198,9 +204,19 @@ ModelConfig ModelConfig::from_json(const std::string& text) {
       cfg.classes.push_back(c.get<std::string>());
     }
   }
+  {
+    auto it = j.find(kLaneFrameKey);
+    if (it == j.end()) {
+      cfg.lane_frame = kLaneFrameAbsent;
+    } else {
+      ++known;
+      if (!it->is_string()) fail(kLaneFrameKey, "must be a string, got " + it->dump());
+      cfg.lane_frame = it->get<std::string>();
+    }
+  }
   if (known != j.size()) {
     for (auto it = j.begin(); it != j.end(); ++it) {
-      bool found = it.key() == kClassesKey;
+      bool found = it.key() == kClassesKey || it.key() == kLaneFrameKey;
       for (const auto& f : kIntFields) found = found || it.key() == f.name;
       for (const auto& f : kRealFields) found = found || it.key() == f.name;
       if (!found) fail(it.key(), "is not a model config key");

@@ -135,6 +135,22 @@ struct TargetFrame {
   bool inside(double lx, double ly) const { return std::abs(lx) <= half && std::abs(ly) <= half; }
 };
 
+// One lane's P points as [x*s, y*s, tx, ty, width*s] in the frame tf: lane_points (target frame)
+// and piece_local_points (the piece's own frame) both come from here.
+void write_lane_points(const LanePiece& piece, const TargetFrame& tf, int P, double s, float* row) {
+  for (int k = 0; k < P; ++k) {
+    double lx, ly;
+    tf.local(piece.points(k, 0), piece.points(k, 1), lx, ly);
+    const double tx = piece.tangents(k, 0), ty = piece.tangents(k, 1);
+    float* v = row + k * kLanePointDim;
+    v[0] = static_cast<float>(lx * s);
+    v[1] = static_cast<float>(ly * s);
+    v[2] = static_cast<float>(tf.co * tx + tf.si * ty);
+    v[3] = static_cast<float>(-tf.si * tx + tf.co * ty);
+    v[4] = static_cast<float>(piece.widths[k] * s);
+  }
+}
+
 // Lanes: the pieces with a resampled point inside the square, nearest first, as lane_points.
 void select_lanes(const ModelConfig& cfg, const LaneGraph& graph, const TargetFrame& tf, Features& out) {
   const int P = cfg.lane_points;
@@ -161,19 +177,7 @@ void select_lanes(const ModelConfig& cfg, const LaneGraph& graph, const TargetFr
   for (int l = 0; l < out.num_lanes; ++l) {
     const int q = ranked[l].second;
     out.lane_piece.push_back(q);
-    const LanePiece& piece = graph.pieces()[q];
-    float* row = out.lane_points.row(l).data();
-    for (int k = 0; k < P; ++k) {
-      double lx, ly;
-      tf.local(piece.points(k, 0), piece.points(k, 1), lx, ly);
-      const double tx = piece.tangents(k, 0), ty = piece.tangents(k, 1);
-      float* v = row + k * kLanePointDim;
-      v[0] = static_cast<float>(lx * s);
-      v[1] = static_cast<float>(ly * s);
-      v[2] = static_cast<float>(tf.co * tx + tf.si * ty);
-      v[3] = static_cast<float>(-tf.si * tx + tf.co * ty);
-      v[4] = static_cast<float>(piece.widths[k] * s);
-    }
+    write_lane_points(graph.pieces()[q], tf, P, s, out.lane_points.row(l).data());
   }
 }
 
@@ -287,6 +291,17 @@ void Featurizer::keep_recent_target_states(int keep, float* target_agent_row, fl
                      std::to_string(Th) + "]");
   std::fill_n(target_agent_row, static_cast<size_t>(Th - keep) * kAgentStepDim, 0.0f);
   std::fill_n(target_hist, static_cast<size_t>(Th - keep) * kTargetStepDim, 0.0f);
+}
+
+void Featurizer::piece_local_points(const LaneGraph& graph, int piece, float* out) const {
+  if (piece < 0 || piece >= static_cast<int>(graph.pieces().size()))
+    throw InputError("piece_local_points: piece " + std::to_string(piece) + " outside the " +
+                     std::to_string(graph.pieces().size()) + " pieces of the lane graph");
+  const LanePiece& p = graph.pieces()[piece];
+  if (p.points.rows() != cfg_.lane_points)
+    throw InputError("piece_local_points: lane graph was built with another lane_points");
+  const Pose2 frame{p.points(0, 0), p.points(0, 1), std::atan2(p.tangents(0, 1), p.tangents(0, 0))};
+  write_lane_points(p, TargetFrame(frame, cfg_.input_range), cfg_.lane_points, cfg_.feature_scale, out);
 }
 
 void Featurizer::raster_cells(const LaneGraph& graph, const Features& f, const int* lanes, int n,

@@ -124,6 +124,9 @@ float uniform01(std::mt19937& rng) { return static_cast<float>(rng() >> 8) * (1.
 Model::Model(const WeightsFile& file) : cfg_(file.config()) {
   cfg_.validate();
   check_tensors(cfg_, file.tensors());
+  if (cfg_.lane_frame != "target")
+    throw ConfigError("model config: 'lane_frame' \"" + cfg_.lane_frame +
+                      "\" is not in the C++ forward yet (training only; docs/architecture.md)");
   const int C = cfg_.channels, Rc = cfg_.raster_channels;
   if (cfg_.mlp_hidden > kMaxMlpWidth || 2 * cfg_.future_steps > kMaxMlpWidth ||
       kTargetStepDim * cfg_.hist_steps + 2 > kMaxMlpWidth)

@@ -97,6 +97,11 @@ std::vector<TensorSpec> expected_tensors(const ModelConfig& cfg) {
   const int64_t c = cfg.channels, rc = cfg.raster_channels;
   std::vector<TensorSpec> v;
   add_encoder(v, "lane_enc", kLanePointDim, c);
+  if (cfg.lane_frame == "lane") {  // the lane's pose in the target frame, joined with its encoding
+    add_linear(v, "lane_pose.0", c, 4);
+    add_linear(v, "lane_pose.1", c, c);
+    add_linear(v, "lane_join", c, 2 * c);
+  }
   add_encoder(v, "traj_enc", kAgentStepDim, c);
   add_graph(v, "graph1", c);
   add_attention(v, "l2a", c);

@@ -149,6 +149,16 @@ void bind_featurizer(py::module_& m) {
              return py::make_tuple(geom, pixel);
            }, py::arg("graph"), py::arg("frame"), py::arg("pieces"),
            "(geom (n, raster_cells, 6) float32, pixel (n, raster_cells) int32)")
+      .def("piece_local_points", [](const Featurizer& fz, const LaneGraph& g, const std::vector<int>& pieces) {
+             const int P = fz.config().lane_points;
+             py::array_t<float> out({static_cast<py::ssize_t>(pieces.size()), static_cast<py::ssize_t>(P),
+                                     static_cast<py::ssize_t>(kLanePointDim)});
+             float* data = out.mutable_data();
+             for (size_t i = 0; i < pieces.size(); ++i)
+               fz.piece_local_points(g, pieces[i], data + i * P * kLanePointDim);
+             return out;
+           }, py::arg("graph"), py::arg("pieces"),
+           "lane_points rows of the given pieces, each in its own frame: (n, lane_points, 5) float32")
       .def("keep_recent_target_states", [](const Featurizer& fz, py::array agent_feats, py::array target_hist,
                                            const std::vector<int>& keep) {
              // In place, on a batch: agent_feats (B, A, hist_steps, 6) or (B, A, hist_steps*6),

@@ -27,6 +27,7 @@ void bind_config(py::module_& m) {
       .def_property_readonly("heatmap_pixels", &ModelConfig::heatmap_pixels)
       .def_readwrite("format_version", &ModelConfig::format_version)
       .def_readwrite("channels", &ModelConfig::channels)
+      .def_readwrite("lane_frame", &ModelConfig::lane_frame)
       .def_readwrite("num_heads", &ModelConfig::num_heads)
       .def_readwrite("hist_steps", &ModelConfig::hist_steps)
       .def_readwrite("future_steps", &ModelConfig::future_steps)

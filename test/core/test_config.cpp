@@ -100,7 +100,7 @@ TEST(Config, RoundTripKeepsEveryField) {
 
 TEST(Config, JsonHasExactlyTheConfigKeys) {
   const json j = json::parse(ModelConfig().to_json());
-  EXPECT_EQ(j.size(), 28u);  // the fields of ModelConfig, counted in config.hpp
+  EXPECT_EQ(j.size(), 29u);  // the fields of ModelConfig, counted in config.hpp
   EXPECT_EQ(j.at("channels"), 64);
   EXPECT_EQ(j.at("classes"), json::array({"vehicle"}));
 }
@@ -112,6 +112,19 @@ TEST(Config, MissingKeyIsNamed) {
     j.erase(key);
     expect_config_error_naming(j.dump(), key);
   }
+}
+
+TEST(Config, LaneFrameIsOptionalAndChecked) {
+  json j = json::parse(ModelConfig().to_json());
+  EXPECT_EQ(j.at("lane_frame"), "target");
+  j["lane_frame"] = "lane";
+  EXPECT_EQ(ModelConfig::from_json(j.dump()).lane_frame, "lane");
+  j.erase("lane_frame");  // a file written before the key: the paper's target frame
+  EXPECT_EQ(ModelConfig::from_json(j.dump()).lane_frame, "target");
+  j["lane_frame"] = "world";
+  expect_config_error_naming(j.dump(), "lane_frame");
+  j["lane_frame"] = 1;
+  expect_config_error_naming(j.dump(), "lane_frame");
 }
 
 TEST(Config, UnknownKeyIsNamed) {

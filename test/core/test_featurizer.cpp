@@ -381,3 +381,49 @@ TEST(Featurizer, NoAllocationAfterFirstCall) {
   EXPECT_GT(f.num_lanes, 5);
   EXPECT_FALSE(f.relations[gohome::kLeft].empty());
 }
+
+// piece_local_points: a function of the piece alone (the same under any rigid motion of the map),
+// and what featurize() writes as lane_points for a target standing at the piece's first point
+// with its first heading (the one code path for both).
+TEST(Featurizer, PieceLocalPointsAreTheLanePointsOfATargetAtThePieceStart) {
+  ModelConfig cfg;
+  Lanelet bend;
+  bend.id = 1;
+  for (int k = 0; k <= 20; ++k) {  // a quarter circle of radius 30 m
+    const double a = 0.5 * M_PI * k / 20.0;
+    bend.centerline.emplace_back(30.0 * std::sin(a), 30.0 - 30.0 * std::cos(a));
+  }
+  bend.width = 3.5;
+  const double yaw = 0.7, dx = 512.0, dy = -250.0;  // the rigid motion
+  Lanelet moved = bend;
+  for (auto& p : moved.centerline)
+    p = Vec2(dx + std::cos(yaw) * p.x() - std::sin(yaw) * p.y(), dy + std::sin(yaw) * p.x() + std::cos(yaw) * p.y());
+  const LaneGraph g = LaneGraph::build({bend}, cfg), gm = LaneGraph::build({moved}, cfg);
+  ASSERT_EQ(g.pieces().size(), gm.pieces().size());
+  ASSERT_GE(g.pieces().size(), 3u);
+  Featurizer fz(cfg);
+  const int n = cfg.lane_points * gohome::kLanePointDim;
+  std::vector<float> a(n), b(n);
+  for (int q = 0; q < static_cast<int>(g.pieces().size()); ++q) {
+    fz.piece_local_points(g, q, a.data());
+    fz.piece_local_points(gm, q, b.data());
+    for (int i = 0; i < n; ++i) EXPECT_NEAR(a[i], b[i], 2e-6) << "piece " << q << " value " << i;
+    EXPECT_NEAR(a[0], 0.0f, 1e-6);  // starts at the origin, heading along +x
+    EXPECT_NEAR(a[1], 0.0f, 1e-6);
+    EXPECT_NEAR(a[2], 1.0f, 1e-6);
+    EXPECT_NEAR(a[3], 0.0f, 1e-6);
+    const auto& piece = g.pieces()[q];
+    // A target at the piece's first point with the piece's first heading, not moving.
+    const double heading = std::atan2(piece.tangents(0, 1), piece.tangents(0, 0));
+    std::vector<Agent> agents = {track(9, Vec2(piece.points(0, 0), piece.points(0, 1)), {0, 0}, heading, 0.0, 1.0, 0.1)};
+    Features f;
+    fz.featurize(g, agents, 0, 1.0, f);
+    int slot = -1;
+    for (int l = 0; l < f.num_lanes; ++l)
+      if (f.lane_piece[l] == q) slot = l;
+    ASSERT_GE(slot, 0) << "piece " << q << " not among the target's lanes";
+    for (int i = 0; i < n; ++i) EXPECT_NEAR(f.lane_points(slot, i), a[i], 1e-6) << "piece " << q << " value " << i;
+  }
+  EXPECT_THROW(fz.piece_local_points(g, static_cast<int>(g.pieces().size()), a.data()), gohome::InputError);
+  EXPECT_THROW(fz.piece_local_points(g, -1, a.data()), gohome::InputError);
+}

@@ -238,6 +238,9 @@ def collate(items: Sequence[dict]) -> Dict[str, object]:
     lane_mask = torch.zeros(b, n_lanes, dtype=torch.bool)
     lane_positive = torch.zeros(b, n_lanes)
     lane_piece = torch.full((b, n_lanes), -1, dtype=torch.int64)
+    with_local = "lane_local" in items[0]
+    if with_local:
+        lane_local = torch.zeros(b, n_lanes, p, items[0]["lane_local"].shape[2])
     agent_feats = torch.zeros(b, n_agents, th, items[0]["agent_feats"].shape[2])
     agent_mask = torch.zeros(b, n_agents, dtype=torch.bool)
     if with_cells:
@@ -251,6 +254,8 @@ def collate(items: Sequence[dict]) -> Dict[str, object]:
         lane_mask[i, :nl] = True
         lane_positive[i, :nl] = torch.from_numpy(np.asarray(it["lane_positive"], dtype=np.float32))
         lane_piece[i, :nl] = torch.from_numpy(np.asarray(it["lane_piece"], dtype=np.int64))
+        if with_local:
+            lane_local[i, :nl] = torch.from_numpy(np.asarray(it["lane_local"]))
         agent_feats[i, :na] = torch.from_numpy(np.asarray(it["agent_feats"]))
         agent_mask[i, :na] = True
         if with_cells:
@@ -271,6 +276,8 @@ def collate(items: Sequence[dict]) -> Dict[str, object]:
     )
     if with_cells:
         out.update(cell_geom=cell_geom, cell_pixel=cell_pixel)
+    if with_local:
+        out["lane_local"] = lane_local
     if "graph" in items[0]:
         out["graph"] = torch.tensor([int(it["graph"]) for it in items], dtype=torch.int64)
     return out

@@ -86,7 +86,7 @@ def load_weights(path: str) -> GOHOME:
 
 
 # Inference keys added after checkpoints were written, with the value those checkpoints ran with.
-_LATER_KEYS = {"sampler_mean_shift_steps": 0}
+_LATER_KEYS = {"sampler_mean_shift_steps": 0, "lane_frame": "target"}
 
 
 def load_checkpoint(path: str) -> GOHOME:

@@ -41,6 +41,9 @@ FEATURE_VERSION = 3
 
 _SAMPLE_ARRAYS = ("target_hist", "frame", "gt_future", "gt_pixel", "target_id", "t_now",
                   "sample_map", "lane_offsets", "agent_offsets", "rel_offsets")
+# Model config keys that change the network but not one cached array (lane_frame: the lane-local
+# points are computed from the map when a batch is read).
+NETWORK_ONLY_KEYS = frozenset({"lane_frame"})
 _ROW_ARRAYS = ("lane_points", "lane_piece", "lane_positive", "agent_feats", "agent_ids", "edges")
 
 
@@ -53,7 +56,9 @@ def file_sha256(path: Path) -> str:
 
 
 def shard_key(source: SourceFile, cfg: Mapping, stride: int) -> str:
-    ident = dict(version=FEATURE_VERSION, cfg=dict(cfg), stride=int(stride), fmt=source.fmt,
+    # Keys of the network alone are left out: the cached features do not depend on them.
+    feature_cfg = {k: v for k, v in cfg.items() if k not in NETWORK_ONLY_KEYS}
+    ident = dict(version=FEATURE_VERSION, cfg=feature_cfg, stride=int(stride), fmt=source.fmt,
                  mirror=bool(source.mirror), file=source.path.name, sha=file_sha256(source.path),
                  map_sha=file_sha256(source.map_path) if source.map_path and source.map_path.is_file() else None)
     return hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:24]
@@ -337,6 +342,7 @@ class CachedDataset(torch.utils.data.Dataset):
             self._graph_of.append(ids)
         self._graphs: Dict[int, object] = {}
         self._core_cfg = None
+        self._featurizer = None
         self.dropped: Dict[str, int] = {}
         for s in self.shards:
             for k, v in s.meta["dropped"].items():
@@ -355,6 +361,11 @@ class CachedDataset(torch.utils.data.Dataset):
         f = shard.sample(li)
         f["graph"] = self._graph_of[si][int(shard.arrays["sample_map"][li])]
         f["index"] = int(i)
+        if self.cfg.get("lane_frame") == "lane":  # a function of the map: not in the cache
+            if self._featurizer is None:
+                self._featurizer = _core.Featurizer(to_core_config(self.cfg))
+            f["lane_local"] = self._featurizer.piece_local_points(self.lane_graph(f["graph"]),
+                                                                  f["lane_piece"].tolist())
         return f
 
     def sample_id(self, i: int) -> str:

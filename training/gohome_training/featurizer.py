@@ -150,6 +150,8 @@ class Featurizer:
             relations=[np.ascontiguousarray(r, dtype=np.int64) for r in f.relations],
             agent_feats=f.agent_feats, agent_ids=f.agent_ids, target_hist=f.target_hist,
             frame=np.array([frame.x, frame.y, frame.yaw]))
+        if self.cfg.get("lane_frame") == "lane":
+            out["lane_local"] = self.core.piece_local_points(cs.graph, list(f.lane_piece))
         # Ground truth: the target's future at t_now + (i+1) dt, interpolated as the featurizer does.
         steps = int(self.cfg["future_steps"])
         times = sample.t_now + self.cfg["dt"] * np.arange(1, steps + 1)

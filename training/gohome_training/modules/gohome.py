@@ -82,6 +82,12 @@ class GOHOME(nn.Module):
         self.grid = heatmap_geometry(cfg)
 
         self.lane_enc = SequenceEncoder(LANE_POINT_DIM, c)
+        self.lane_frame = str(cfg.get("lane_frame", "target"))
+        if self.lane_frame == "lane":  # the lane's pose in the target frame, joined with its encoding
+            self.lane_pose = nn.ModuleList([nn.Linear(4, c), nn.Linear(c, c)])
+            self.lane_join = nn.Linear(2 * c, c)
+        elif self.lane_frame != "target":
+            raise ValueError(f"lane_frame must be 'target' or 'lane', not {self.lane_frame!r}")
         self.traj_enc = SequenceEncoder(AGENT_STEP_DIM, c)
         self.graph1 = GraphEncoder(c)
         self.l2a = MultiHeadAttention(c, int(cfg["num_heads"]))
@@ -142,7 +148,10 @@ class GOHOME(nn.Module):
         lane_keep, lane_pos, lane_sample = pack_rows(lane_mask)
         edges = [lane_pos[e] for e in batch["edges"]]
         lane_rows = lane_points.reshape(b * n_lanes, *lane_points.shape[2:])
-        lane_enc = self.lane_enc(lane_rows.index_select(0, lane_keep))
+        if self.lane_frame == "lane":
+            lane_enc = self.encode_lanes_in_own_frame(batch, lane_rows, lane_keep)
+        else:
+            lane_enc = self.lane_enc(lane_rows.index_select(0, lane_keep))
         graph1 = self.graph1(lane_enc, edges)
         agent_feats = batch["agent_feats"]
         agent_keep, agent_pos, _ = pack_rows(agent_mask)
@@ -162,6 +171,31 @@ class GOHOME(nn.Module):
         return dict(lane_enc=lane_enc.index_select(0, lane_pos).view(b, n_lanes, c), graph1=lanes_b,
                     agent_enc=agent_enc, agents=agents, graph2=graph2, lane_scores=lane_scores,
                     top_lanes=top_lanes)
+
+    def encode_lanes_in_own_frame(self, batch: Mapping[str, torch.Tensor], lane_rows: torch.Tensor,
+                                  keep: torch.Tensor) -> torch.Tensor:
+        """lane_frame "lane": the lane encoder on each lane's points in its own frame
+        (batch["lane_local"] (B, L, P, 5), Featurizer.piece_local_points), joined with an
+        embedding of its pose in the target frame, its first point and tangent (lane_points[:, 0,
+        :4]). The encoding is a function of the piece only, so with batch["graph"] each distinct
+        (graph, piece) of the batch is encoded once (the C++ core can keep it per map)."""
+        if "lane_local" not in batch:
+            raise KeyError("lane_frame 'lane' needs batch['lane_local'] (the Featurizer adds it for "
+                           "a config with lane_frame 'lane')")
+        local = batch["lane_local"]
+        local_rows = local.reshape(-1, *local.shape[2:]).index_select(0, keep)
+        if "graph" in batch and local_rows.shape[0] > 0:
+            key = (batch["graph"][:, None] * (1 << 32) + batch["lane_piece"]).reshape(-1).index_select(0, keep)
+            unique, inverse = torch.unique(key, return_inverse=True)
+            rows = torch.arange(key.shape[0], device=key.device)
+            first = torch.full((unique.shape[0],), key.shape[0], dtype=rows.dtype, device=key.device)
+            first = first.scatter_reduce(0, inverse, rows, reduce="amin")
+            enc = self.lane_enc(local_rows.index_select(0, first)).index_select(0, inverse)
+        else:
+            enc = self.lane_enc(local_rows)
+        pose = lane_rows.index_select(0, keep)[:, 0, :4]
+        pose = torch.relu(self.lane_pose[1](torch.relu(self.lane_pose[0](pose))))
+        return self.lane_join(torch.cat([enc, pose], dim=-1))
 
     @staticmethod
     def gather_cells(top_lanes: torch.Tensor, cell_geom: torch.Tensor, cell_pixel: torch.Tensor):
