@@ -10,6 +10,8 @@ trains on it):
   cache        feature cache (memory-mapped), cells of the top-k lanes only, 1 process, 1 thread
   cache_2thr   the same with 2 intra-op threads
   ddp2         feature cache, 2 processes (torchrun, gloo), 1 thread each: both cores
+  ddp2_laneframe  the same with model.lane_frame=lane (each distinct lane piece of a batch
+               encoded once, in its own frame; docs/architecture.md)
 Each variant runs --steps optimizer steps after 3 warm-up steps; the time is the wall clock of those
 steps. The machine's CPU is printed first. The numbers go to docs/training.md ("Training speed");
 time nothing else while this runs.
@@ -111,6 +113,8 @@ def main() -> int:
             "cache_worker": lambda: (timed_run(common(args, workdir / "c1w", cache) + ["train.num_workers=1", "train.threads=1"]), 1),
             "cache_2thr": lambda: (timed_run(common(args, workdir / "c2", cache) + ["train.num_workers=0", "train.threads=2"]), 1),
             "ddp2": lambda: (timed_run(common(args, workdir / "d2", cache) + ["train.num_workers=0", "train.threads=1"], 2), 2),
+            "ddp2_laneframe": lambda: (timed_run(common(args, workdir / "d2l", cache) + [
+                "train.num_workers=0", "train.threads=1", "model.lane_frame=lane"], 2), 2),
         }
         results = []
         for name, fn in variants.items():
