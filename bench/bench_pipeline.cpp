@@ -6,7 +6,8 @@
 // Stages per target, in the Predictor's order: featurize, Model::rank (encoders, graph, lane
 // ranking), the raster cell geometry of the top-k lanes (Featurizer::raster_cells),
 // Model::heatmap (rasters, image connection, cell head), sampler, completion, and the whole
-// Predictor::predict call for one target. Map pre-processing (LaneGraph::build) is timed per scene.
+// Predictor::predict call for one target. Map pre-processing (LaneGraph::build, and for a
+// lane_frame "lane" model Model::encode_pieces, which rank() then reads) is timed per scene.
 // Then the whole scene: every vehicle target predicted, split over 1, 2, ... Predictors running
 // in parallel threads as the nodelet's ~threads pool does (one Predictor per thread).
 #include <algorithm>
@@ -179,6 +180,16 @@ void time_stages(const Scene& scene, const std::vector<size_t>& targets, const M
     graph = LaneGraph::build(scene.lanelets, cfg);
     build.us.push_back(micros(t0, Clock::now()));
   }
+  // lane_frame "lane": the lane encoder runs once per map, as in Predictor::set_map.
+  Samples encode;
+  RowMatrixXf pieces;
+  if (model.encodes_lanes_per_map())
+    for (int r = 0; r < std::max(1, reps / 4); ++r) {
+      const auto t0 = Clock::now();
+      model.encode_pieces(graph, pieces);
+      encode.us.push_back(micros(t0, Clock::now()));
+    }
+  const RowMatrixXf* per_map = model.encodes_lanes_per_map() ? &pieces : nullptr;
   Features f;
   Workspace ws;
   RasterCells cells;
@@ -192,7 +203,7 @@ void time_stages(const Scene& scene, const std::vector<size_t>& targets, const M
       featurizer.featurize(graph, scene.agents, j, t_now, f);
       const auto t1 = Clock::now();
       if (f.num_lanes == 0) continue;
-      model.rank(f, ws);
+      model.rank(f, ws, per_map);
       const auto t2a = Clock::now();
       featurizer.raster_cells(graph, f, ws.top_lanes.data(), static_cast<int>(ws.top_lanes.size()), cells);
       const auto t2b = Clock::now();
@@ -227,6 +238,7 @@ void time_stages(const Scene& scene, const std::vector<size_t>& targets, const M
   // min: the best case on a shared machine (least preemption); median and p90 include it.
   std::printf("  %-34s %8s %10s %12s %12s\n", "stage", "n", "min [us]", "median [us]", "p90 [us]");
   print_row("map: LaneGraph::build (per map)", build);
+  if (per_map != nullptr) print_row("map: Model::encode_pieces (per map)", encode);
   print_row("featurize", feat);
   print_row("model forward (rank+cells+heatmap)", fwd);
   print_row("  Model::rank (enc+graph+ranking)", rank);

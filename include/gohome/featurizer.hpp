@@ -24,6 +24,8 @@ struct Features {
   int num_lanes = 0;
   int num_agents = 0;
   RowMatrixXf lane_points;   // (max_lanes, lane_points*5); rows >= num_lanes unused
+  // lane_frame "lane" only (else empty): the same lanes each in its own frame (piece_local_points)
+  RowMatrixXf lane_local;
   std::vector<int> lane_piece;  // (num_lanes) index into LaneGraph::pieces()
   std::array<std::vector<std::pair<int, int>>, kNumRelations> relations;  // (dst, src)
   RowMatrixXf agent_feats;   // (max_agents, hist_steps*6)

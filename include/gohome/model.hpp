@@ -41,10 +41,18 @@ class Model {
   static std::map<std::string, Tensor> random_tensors(const ModelConfig& cfg, unsigned seed);
 
   const ModelConfig& config() const { return cfg_; }
+  // lane_frame "lane": the lane encoder's output depends on the map only, so it can be computed
+  // once per map for every piece (rows by piece index) and handed to rank().
+  bool encodes_lanes_per_map() const { return cfg_.lane_frame == "lane"; }
+  // The lane encoder over every piece of graph, each in its own frame: out (pieces, C). Once per
+  // map (allocates). ConfigError for a lane_frame "target" model.
+  void encode_pieces(const LaneGraph& graph, RowMatrixXf& out) const;
   // The forward in two steps, with the lanes' raster cells computed in between by the caller
   // (Featurizer::raster_cells of ws.top_lanes), so that the network never sees the map:
   // rank: encoders, graph, lane scores and the top-k lanes (fills ws up to top_lanes).
-  void rank(const Features& f, Workspace& ws) const;
+  // piece_encodings: encode_pieces() of the graph f was featurized on (lane_frame "lane"); null
+  // encodes f.lane_local instead (the same values, per target). Ignored for lane_frame "target".
+  void rank(const Features& f, Workspace& ws, const RowMatrixXf* piece_encodings = nullptr) const;
   // heatmap: the rasters of the ranked lanes, the image connection, the cell head and the
   // heatmap (fills cell_feats, cell_prob, heatmap). cells: the cells of ws.top_lanes, in that
   // order; ws must hold the rank() of the same features.

@@ -81,6 +81,7 @@ class Predictor {
 
   const ModelConfig& config() const;  // of the first model
   // Replaces the map. Returns the warnings of LaneGraph::build (skipped lanelets, broken links).
+  // A lane_frame "lane" model encodes every lane piece of the map here, once (Model::encode_pieces).
   std::vector<std::string> set_map(const std::vector<Lanelet>& lanelets);
   const LaneGraph& graph() const;
 

@@ -107,6 +107,8 @@ void reserve_features(const ModelConfig& cfg, const LaneGraph& graph, Features& 
   const int P = cfg.lane_points, Th = cfg.hist_steps;
   if (out.lane_points.rows() != cfg.max_lanes || out.lane_points.cols() != P * kLanePointDim)
     out.lane_points.resize(cfg.max_lanes, P * kLanePointDim);
+  if (cfg.lane_frame == "lane" && (out.lane_local.rows() != cfg.max_lanes || out.lane_local.cols() != P * kLanePointDim))
+    out.lane_local.resize(cfg.max_lanes, P * kLanePointDim);
   if (out.agent_feats.rows() != cfg.max_agents || out.agent_feats.cols() != Th * kAgentStepDim)
     out.agent_feats.resize(cfg.max_agents, Th * kAgentStepDim);
   if (out.target_hist.size() != Th * kTargetStepDim) out.target_hist.resize(Th * kTargetStepDim);
@@ -273,6 +275,8 @@ void Featurizer::featurize(const LaneGraph& graph, const std::vector<Agent>& age
   out.frame = Pose2{now.x, now.y, now.yaw};
   const TargetFrame tf(out.frame, cfg.input_range);
   select_lanes(cfg, graph, tf, out);
+  if (cfg.lane_frame == "lane")
+    for (int l = 0; l < out.num_lanes; ++l) piece_local_points(graph, out.lane_piece[l], out.lane_local.row(l).data());
   lane_relations(graph, out);
   select_agents(*this, tf, agents, target_index, t_now, out);
   // Target history for trajectory completion: [x, y, valid] of agent 0.

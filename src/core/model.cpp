@@ -25,10 +25,11 @@ constexpr int kMaxMlpWidth = 1024;
 using StackVector = Eigen::Matrix<float, Eigen::Dynamic, 1, 0, kMaxMlpWidth, 1>;
 
 // The sizes a Workspace was built for.
-std::array<int, 12> workspace_key(const ModelConfig& c) {
+std::array<int, 13> workspace_key(const ModelConfig& c) {
   return {c.channels,      c.max_lanes,       c.max_agents,   c.top_k,
           c.lane_points,   c.hist_steps,      c.raster_rows(), c.raster_cols(),
-          c.raster_channels, c.cell_hidden,   c.heatmap_rows, c.heatmap_cols};
+          c.raster_channels, c.cell_hidden,   c.heatmap_rows, c.heatmap_cols,
+          c.lane_frame == "lane" ? 1 : 0};
 }
 }  // namespace
 
@@ -38,6 +39,9 @@ struct Model::Impl {
   nn::MultiHeadAttention l2a, a2a;
   nn::Linear ego2lanes, lane_score, raster_long, raster_lat, image_proj, cell_hidden, cell_out;
   std::array<nn::Linear, 3> traj_mlp;
+  bool lane_frame = false;  // lane_frame "lane": pose embedding and join after the lane encoder
+  std::array<nn::Linear, 2> lane_pose;
+  nn::Linear lane_join;
   // Packed once for the product kernel (layers.hpp, PackedMatrix).
   nn::PackedMatrix ego_lanes_packed;  // ego2lanes.weight[:, :C]
   nn::PackedMatrix raster_long_packed, raster_lat_packed, image_proj_packed, cell_hidden_packed;
@@ -45,13 +49,15 @@ struct Model::Impl {
 };
 
 struct Workspace::Scratch {
-  std::array<int, 12> key{};
+  std::array<int, 13> key{};
   bool ranked = false;      // rank() filled the activations that heatmap() reads
   int ranked_lanes = 0;     // num_lanes of that rank()
   nn::SequenceScratch lanes, agents;
   nn::GraphScratch graph;
   nn::AttentionScratch attention;
   RowMatrixXf ego_row;      // (1, C): A_0 Wego[:, C:]^T + b
+  RowMatrixXf lane_join_in; // (L, 2C) lane_frame "lane": [encoding in the lane's frame, pose embedding]
+  RowMatrixXf lane_pose_h;  // (L, C)
   std::vector<int> order;   // (max_lanes) lane indices for the top-k
   RowMatrixXf top_enc;      // (top_k, C) graph2 rows of the top lanes
   RowMatrixXf raster_long;  // (top_k, h*Rc)
@@ -88,6 +94,10 @@ void prepare(const ModelConfig& cfg, Workspace& ws) {
   s.graph.reserve(L, C);
   s.attention.reserve(N, std::max(L, N), C);
   s.ego_row.resize(1, C);
+  if (cfg.lane_frame == "lane") {
+    s.lane_join_in.resize(L, 2 * C);
+    s.lane_pose_h.resize(L, C);
+  }
   s.order.resize(L);
   s.top_enc.resize(K, C);
   s.raster_long.resize(K, cfg.raster_rows() * Rc);
@@ -124,9 +134,6 @@ float uniform01(std::mt19937& rng) { return static_cast<float>(rng() >> 8) * (1.
 Model::Model(const WeightsFile& file) : cfg_(file.config()) {
   cfg_.validate();
   check_tensors(cfg_, file.tensors());
-  if (cfg_.lane_frame != "target")
-    throw ConfigError("model config: 'lane_frame' \"" + cfg_.lane_frame +
-                      "\" is not in the C++ forward yet (training only; docs/architecture.md)");
   const int C = cfg_.channels, Rc = cfg_.raster_channels;
   if (cfg_.mlp_hidden > kMaxMlpWidth || 2 * cfg_.future_steps > kMaxMlpWidth ||
       kTargetStepDim * cfg_.hist_steps + 2 > kMaxMlpWidth)
@@ -135,6 +142,12 @@ Model::Model(const WeightsFile& file) : cfg_(file.config()) {
   const auto& t = file.tensors();
   auto impl = std::make_shared<Impl>();
   impl->lane_enc = nn::SequenceEncoder::load(t, "lane_enc", kLanePointDim, C);
+  impl->lane_frame = cfg_.lane_frame == "lane";
+  if (impl->lane_frame) {
+    impl->lane_pose[0] = nn::Linear::load(t, "lane_pose.0", C, cfg_.lane_points * kLanePointDim);
+    impl->lane_pose[1] = nn::Linear::load(t, "lane_pose.1", C, C);
+    impl->lane_join = nn::Linear::load(t, "lane_join", C, 2 * C);
+  }
   impl->traj_enc = nn::SequenceEncoder::load(t, "traj_enc", kAgentStepDim, C);
   for (int i = 0; i < 4; ++i) {
     impl->graph1[i] = nn::GraphConv::load(t, "graph1." + std::to_string(i), C);
@@ -202,7 +215,25 @@ std::map<std::string, Tensor> Model::random_tensors(const ModelConfig& cfg, unsi
   return out;
 }
 
-void Model::rank(const Features& f, Workspace& ws) const {
+void Model::encode_pieces(const LaneGraph& graph, RowMatrixXf& out) const {
+  if (!impl_->lane_frame)
+    throw ConfigError("encode_pieces: the model's lane_frame is \"" + cfg_.lane_frame +
+                      "\"; only \"lane\" encodes lanes per map");
+  const int n = static_cast<int>(graph.pieces().size()), C = cfg_.channels, P = cfg_.lane_points;
+  const int chunk = std::max(1, cfg_.max_lanes);
+  out.resize(n, C);
+  const Featurizer fz(cfg_);
+  RowMatrixXf local(std::min(n, chunk), P * kLanePointDim);
+  nn::SequenceScratch scratch;
+  scratch.reserve(P, chunk, kLanePointDim, C);
+  for (int a = 0; a < n; a += chunk) {
+    const int b = std::min(n, a + chunk);
+    for (int q = a; q < b; ++q) fz.piece_local_points(graph, q, local.row(q - a).data());
+    impl_->lane_enc.apply(local.topRows(b - a), P, scratch, out.middleRows(a, b - a));
+  }
+}
+
+void Model::rank(const Features& f, Workspace& ws, const RowMatrixXf* piece_encodings) const {
   check_features(cfg_, f);
   prepare(cfg_, ws);
   const Impl& m = *impl_;
@@ -213,7 +244,34 @@ void Model::rank(const Features& f, Workspace& ws) const {
   // 1-2. encoders
   auto lane_enc = ws.lane_enc.topRows(L);
   auto agent_enc = ws.agent_enc.topRows(N);
-  m.lane_enc.apply(f.lane_points.topRows(L), cfg_.lane_points, s.lanes, lane_enc);
+  if (m.lane_frame) {
+    // [E, ReLU(Wp1 ReLU(Wp0 q + b0) + b1)] Wj^T + bj: E in the lane's own frame, q its
+    // lane_points row in the target frame (where it lies).
+    auto join_in = s.lane_join_in.topRows(L);
+    if (piece_encodings != nullptr) {
+      for (int l = 0; l < L; ++l) {
+        const int q = f.lane_piece[l];
+        if (q < 0 || q >= piece_encodings->rows() || piece_encodings->cols() != C)
+          throw InputError("model rank: lane " + std::to_string(l) + " is piece " + std::to_string(q) +
+                           ", outside the " + std::to_string(piece_encodings->rows()) +
+                           " piece encodings given (encode_pieces of another map?)");
+        join_in.row(l).head(C) = piece_encodings->row(q);
+      }
+    } else {
+      if (f.lane_local.rows() < L || f.lane_local.cols() != cfg_.lane_points * kLanePointDim)
+        throw InputError("model rank: lane_frame \"lane\" needs lane_local (featurize with this config) "
+                         "or the map's piece encodings");
+      m.lane_enc.apply(f.lane_local.topRows(L), cfg_.lane_points, s.lanes, join_in.leftCols(C));
+    }
+    auto pose_h = s.lane_pose_h.topRows(L);
+    m.lane_pose[0].apply(f.lane_points.topRows(L), pose_h);
+    nn::relu(pose_h);
+    m.lane_pose[1].apply(pose_h, join_in.rightCols(C));
+    nn::relu(join_in.rightCols(C));
+    m.lane_join.apply(join_in, lane_enc);
+  } else {
+    m.lane_enc.apply(f.lane_points.topRows(L), cfg_.lane_points, s.lanes, lane_enc);
+  }
   m.traj_enc.apply(f.agent_feats.topRows(N), cfg_.hist_steps, s.agents, agent_enc);
 
   // 3. GraphEncoder1

@@ -102,6 +102,7 @@ struct Predictor::Impl {
   // Hot-path buffers, reused by every prediction.
   Features features;
   std::vector<Workspace> workspaces;  // one per model: their heatmaps are ensembled
+  std::vector<RowMatrixXf> piece_encodings;  // per model, lane_frame "lane": its lane encoder on the map
   std::vector<const Heatmap*> heatmap_ptrs;
   Heatmap ensembled;
   GreedySampler sampler;
@@ -116,6 +117,7 @@ struct Predictor::Impl {
         ensemble_weights(std::move(weights)),
         featurizer(models.front().config()),
         workspaces(models.size()),
+        piece_encodings(models.size()),
         sampler(models.front().config().sampler_radius, models.front().config().sampler_mean_shift_steps) {
     for (const Workspace& ws : workspaces) heatmap_ptrs.push_back(&ws.heatmap);
     ends.reserve(models.front().config().num_modes);
@@ -166,7 +168,7 @@ struct Predictor::Impl {
     // featurize -> rank -> raster cells of the top-k -> heatmap, per model (each ranks its own lanes)
     for (size_t m = 0; m < models.size(); ++m) {
       Workspace& ws = workspaces[m];
-      models[m].rank(features, ws);
+      models[m].rank(features, ws, models[m].encodes_lanes_per_map() ? &piece_encodings[m] : nullptr);
       featurizer.raster_cells(graph, features, ws.top_lanes.data(), static_cast<int>(ws.top_lanes.size()),
                               ws.cells);
       models[m].heatmap(ws.cells, ws);
@@ -259,6 +261,8 @@ void PredictOptions::validate(const ModelConfig& cfg) const {
 
 std::vector<std::string> Predictor::set_map(const std::vector<Lanelet>& lanelets) {
   impl_->graph = LaneGraph::build(lanelets, config());
+  for (size_t m = 0; m < impl_->models.size(); ++m)  // once per map, not per target
+    if (impl_->models[m].encodes_lanes_per_map()) impl_->models[m].encode_pieces(impl_->graph, impl_->piece_encodings[m]);
   impl_->lanelets = lanelets;
   impl_->has_map = true;
   return impl_->graph.warnings();

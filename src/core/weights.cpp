@@ -97,8 +97,8 @@ std::vector<TensorSpec> expected_tensors(const ModelConfig& cfg) {
   const int64_t c = cfg.channels, rc = cfg.raster_channels;
   std::vector<TensorSpec> v;
   add_encoder(v, "lane_enc", kLanePointDim, c);
-  if (cfg.lane_frame == "lane") {  // the lane's pose in the target frame, joined with its encoding
-    add_linear(v, "lane_pose.0", c, 4);
+  if (cfg.lane_frame == "lane") {  // where the lane lies (its target-frame points), joined with its encoding
+    add_linear(v, "lane_pose.0", c, int64_t(cfg.lane_points) * kLanePointDim);
     add_linear(v, "lane_pose.1", c, c);
     add_linear(v, "lane_join", c, 2 * c);
   }

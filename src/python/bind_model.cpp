@@ -136,8 +136,24 @@ void bind_network(py::module_& m) {
         return tensors_to_dict(Model::random_tensors(cfg, seed));
       })
       .def_property_readonly("config", &Model::config)
-      .def("rank", &Model::rank, py::arg("features"), py::arg("workspace"),
-           "Steps 1-9 (encoders, graph, lane scores, top-k) into the workspace.")
+      .def("rank", [](const Model& model, const Features& f, Workspace& ws, py::object pieces) {
+             if (pieces.is_none()) {
+               model.rank(f, ws);
+             } else {
+               const F32Array a = pieces.cast<F32Array>();
+               if (a.ndim() != 2) throw InputError("rank: piece_encodings must be (pieces, channels)");
+               RowMatrixXf enc(a.shape(0), a.shape(1));
+               std::memcpy(enc.data(), a.data(), sizeof(float) * static_cast<size_t>(a.size()));
+               model.rank(f, ws, &enc);
+             }
+           }, py::arg("features"), py::arg("workspace"), py::arg("piece_encodings") = py::none(),
+           "Steps 1-9 (encoders, graph, lane scores, top-k) into the workspace; piece_encodings: "
+           "encode_pieces() of the map (lane_frame \"lane\"), else lane_local is encoded.")
+      .def("encode_pieces", [](const Model& model, const LaneGraph& g) {
+             RowMatrixXf out;
+             model.encode_pieces(g, out);
+             return rows_to_np(out, static_cast<int>(out.rows()));
+           }, py::arg("graph"), "lane_frame \"lane\": the lane encoder on every piece of the map, (pieces, C)")
       .def("heatmap", &Model::heatmap, py::arg("cells"), py::arg("workspace"),
            "Steps 10-13 on the raster cells of workspace.top_lanes (Featurizer.raster_cells).")
       .def("activations", [](const Model& model, const Features& f, const Workspace& ws) {

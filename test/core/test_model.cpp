@@ -461,3 +461,48 @@ TEST(Model, RejectsMisshapedWeights) {
   t["cell_out.weight"].shape = {16, 1};
   EXPECT_THROW(Model(WeightsFile::from_tensors(cfg, t)), WeightsError);
 }
+
+// lane_frame "lane": rank() with the map's piece encodings (encode_pieces, once per map) gives
+// what it gives encoding each target's lane_local, allocates nothing after the first call, and
+// refuses encodings of another map; a lane_frame "target" model has no per-map encoding.
+TEST(Model, LaneFramePerMapEncodingsEqualPerTargetOnes) {
+  ModelConfig cfg;
+  cfg.lane_frame = "lane";
+  const LaneGraph graph = LaneGraph::build(road_lanelets(), cfg);
+  const std::vector<Agent> agents = road_agents(10);
+  const Featurizer fz(cfg);
+  const Model model(WeightsFile::from_tensors(cfg, Model::random_tensors(cfg, 5)));
+  ASSERT_TRUE(model.encodes_lanes_per_map());
+  RowMatrixXf pieces;
+  model.encode_pieces(graph, pieces);
+  ASSERT_EQ(pieces.rows(), static_cast<Eigen::Index>(graph.pieces().size()));
+  Features f0, f1;
+  fz.featurize(graph, agents, 0, 1.1, f0);
+  fz.featurize(graph, agents, 4, 1.1, f1);
+  ASSERT_GE(f0.num_lanes, 100);
+  Workspace per_target, per_map;
+  for (const Features* f : {&f0, &f1}) {
+    model.rank(*f, per_target);
+    model.rank(*f, per_map, &pieces);
+    const int L = f->num_lanes;
+    EXPECT_LT((per_target.lane_enc.topRows(L) - per_map.lane_enc.topRows(L)).cwiseAbs().maxCoeff(), 1e-5f);
+    EXPECT_LT((per_target.lane_scores.head(L) - per_map.lane_scores.head(L)).cwiseAbs().maxCoeff(), 1e-6f);
+    EXPECT_EQ(per_target.top_lanes, per_map.top_lanes);
+  }
+  // Another target's lanes in another order: the encodings are the pieces', not the slots'.
+  EXPECT_NE(f0.lane_piece[0], f1.lane_piece[0]);
+  if (GOHOME_COUNTS_ALLOCATIONS) {
+    g_allocations = 0;
+    g_counting = true;
+    model.rank(f0, per_map, &pieces);
+    model.rank(f1, per_target);
+    g_counting = false;
+    EXPECT_EQ(g_allocations.load(), 0);
+  }
+  const RowMatrixXf short_map = pieces.topRows(3);
+  EXPECT_THROW(model.rank(f0, per_map, &short_map), InputError);
+  ModelConfig target_cfg;
+  const Model target(WeightsFile::from_tensors(target_cfg, Model::random_tensors(target_cfg, 5)));
+  EXPECT_FALSE(target.encodes_lanes_per_map());
+  EXPECT_THROW(target.encode_pieces(graph, pieces), ConfigError);
+}

@@ -111,14 +111,38 @@ def test_pose_reaches_the_scores(lane_cfg):
         model.rank({k: v for k, v in batch.items() if k != "lane_local"})
 
 
-def test_the_cpp_core_refuses_it_until_its_forward_has_it(tmp_path, lane_cfg):
+def test_the_predictor_encodes_the_map_once_and_predicts_as_the_model_does(tmp_path, synthetic_scenarios, lane_cfg):
+    """The Predictor keeps the lane encodings per map (set_map); its heatmap is the Model's, which
+    encodes each target's lane_local instead."""
     from gohome_training.export import export_weights, load_weights
-    model = GOHOME(lane_cfg)
+    from gohome_training.featurizer import Featurizer, to_core_agents, to_core_lanelets
+    torch.manual_seed(0)
     path = tmp_path / "lane.safetensors"
-    export_weights(model, str(path))
+    export_weights(GOHOME(lane_cfg), str(path))
     assert load_weights(str(path)).cfg["lane_frame"] == "lane"  # the file keeps it
+    sc = synthetic_scenarios[0]
+    sample = enumerate_samples([sc], lane_cfg, stride=10)[0]
+    pred = _core.Predictor([str(path)])
+    pred.set_map(to_core_lanelets(sc.lanelets))
+    opts = _core.PredictOptions()
+    opts.min_history = 1
+    opts.return_heatmap = True
+    p = pred.predict(to_core_agents(sc.tracks), sample.t_now, [sample.target_id], opts)[0]
+    assert not p.fallback, p.fallback_reason
+    fz = Featurizer(lane_cfg)
+    cs = fz.scenario(sc)
+    f = fz.core.featurize(cs.graph, cs.agents, cs.index_of[sample.target_id], sample.t_now)
+    assert f.lane_local.shape == (f.num_lanes, lane_cfg["lane_points"], 5)
+    cm, ws = _core.Model.load(str(path)), _core.Workspace()
+    cm.rank(f, ws)
+    cm.heatmap(fz.core.raster_cells(cs.graph, f, ws.top_lanes), ws)
+    np.testing.assert_allclose(np.asarray(p.heatmap.values), np.asarray(ws.heatmap.values), rtol=0, atol=1e-5)
+    with pytest.raises(_core.InputError, match="piece"):
+        cm.rank(f, ws, np.zeros((1, lane_cfg["channels"]), np.float32))  # encodings of another map
+    target = tmp_path / "target.safetensors"
+    export_weights(GOHOME(model_config(dict(SMALL_MODEL))), str(target))
     with pytest.raises(_core.ConfigError, match="lane_frame"):
-        _core.Predictor([str(path)])
+        _core.Model.load(str(target)).encode_pieces(cs.graph)
 
 
 def test_the_feature_cache_key_ignores_it(tmp_path):

@@ -25,13 +25,14 @@ ACT_TOL = 1e-4
 REPORT = {}
 
 
-def cpp_run(model_path, featurizer: Featurizer, sample):
+def cpp_run(model_path, featurizer: Featurizer, sample, per_map: bool = False):
     cm = _core.Model.load(str(model_path))
     cs = featurizer.scenario(sample.scenario)
     f = featurizer.core.featurize(cs.graph, cs.agents, cs.index_of[sample.target_id], sample.t_now)
-    # The Predictor's straight line: rank, the raster cells of the top-k, heatmap.
+    # The Predictor's straight line: rank, the raster cells of the top-k, heatmap. per_map: the
+    # lane encodings of lane_frame "lane" computed once for the map (as the Predictor does).
     ws = _core.Workspace()
-    cm.rank(f, ws)
+    cm.rank(f, ws, cm.encode_pieces(cs.graph) if per_map else None)
     cells = featurizer.core.raster_cells(cs.graph, f, ws.top_lanes)
     cm.heatmap(cells, ws)
     out = cm.activations(f, ws)
@@ -43,9 +44,9 @@ def cpp_run(model_path, featurizer: Featurizer, sample):
     return out, f
 
 
-def compare(model: GOHOME, path, featurizer, sample, label):
+def compare(model: GOHOME, path, featurizer, sample, label, per_map: bool = False):
     ref = torch_reference(model, featurizer, sample)
-    cpp, f = cpp_run(path, featurizer, sample)
+    cpp, f = cpp_run(path, featurizer, sample, per_map)
     diffs = {}
     for name in ACTIVATIONS:
         a, b = ref["activations"][name], cpp[name].reshape(ref["activations"][name].shape)
@@ -102,6 +103,22 @@ def test_parity_random_init(tmp_path, default_cfg, parity_samples):
     featurizer = Featurizer(default_cfg)
     for s in picked:
         compare(model, path, featurizer, s, f"random/{s.sample_id}")
+
+
+def test_parity_lane_frame(tmp_path, default_cfg, parity_samples):
+    """lane_frame "lane": torch against the core, per target (lane_local) and with the lane
+    encodings computed once per map (encode_pieces, the Predictor's path)."""
+    from gohome_training.featurizer import model_config
+    _, picked = parity_samples
+    cfg = model_config({"lane_frame": "lane"})
+    torch.manual_seed(1)
+    model = GOHOME(cfg).eval()
+    path = tmp_path / "lane.safetensors"
+    export_weights(model, str(path))
+    featurizer = Featurizer(cfg)
+    for s in picked:
+        compare(model, path, featurizer, s, f"lane/{s.sample_id}")
+        compare(model, path, featurizer, s, f"lane-per-map/{s.sample_id}", per_map=True)
 
 
 @pytest.mark.slow

@@ -84,7 +84,8 @@ class GOHOME(nn.Module):
         self.lane_enc = SequenceEncoder(LANE_POINT_DIM, c)
         self.lane_frame = str(cfg.get("lane_frame", "target"))
         if self.lane_frame == "lane":  # the lane's pose in the target frame, joined with its encoding
-            self.lane_pose = nn.ModuleList([nn.Linear(4, c), nn.Linear(c, c)])
+            p = int(cfg["lane_points"]) * LANE_POINT_DIM
+            self.lane_pose = nn.ModuleList([nn.Linear(p, c), nn.Linear(c, c)])
             self.lane_join = nn.Linear(2 * c, c)
         elif self.lane_frame != "target":
             raise ValueError(f"lane_frame must be 'target' or 'lane', not {self.lane_frame!r}")
@@ -176,9 +177,10 @@ class GOHOME(nn.Module):
                                   keep: torch.Tensor) -> torch.Tensor:
         """lane_frame "lane": the lane encoder on each lane's points in its own frame
         (batch["lane_local"] (B, L, P, 5), Featurizer.piece_local_points), joined with an
-        embedding of its pose in the target frame, its first point and tangent (lane_points[:, 0,
-        :4]). The encoding is a function of the piece only, so with batch["graph"] each distinct
-        (graph, piece) of the batch is encoded once (the C++ core can keep it per map)."""
+        embedding of where the lane lies: a two-layer MLP on its lane_points in the target frame,
+        flattened (P*5 values; a few thousand multiply-adds against the encoder's 0.6 M). The
+        encoding is a function of the piece only, so with batch["graph"] each distinct (graph,
+        piece) of the batch is encoded once (the C++ Predictor keeps it per map)."""
         if "lane_local" not in batch:
             raise KeyError("lane_frame 'lane' needs batch['lane_local'] (the Featurizer adds it for "
                            "a config with lane_frame 'lane')")
@@ -193,7 +195,7 @@ class GOHOME(nn.Module):
             enc = self.lane_enc(local_rows.index_select(0, first)).index_select(0, inverse)
         else:
             enc = self.lane_enc(local_rows)
-        pose = lane_rows.index_select(0, keep)[:, 0, :4]
+        pose = lane_rows.index_select(0, keep).flatten(1)
         pose = torch.relu(self.lane_pose[1](torch.relu(self.lane_pose[0](pose))))
         return self.lane_join(torch.cat([enc, pose], dim=-1))
 
