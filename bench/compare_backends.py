@@ -83,11 +83,15 @@ def stage_modules(model):
             super().__init__()
             self.m = model
 
-        def forward(self, lane_points, agent_feats, e0, e1, e2, e3):
+        def forward(self, lane_points, agent_feats, e0, e1, e2, e3, *lane_local):
+            # lane_local: lane_frame "lane" models only, each lane in its own frame (L, P, 5);
+            # these backends encode it per target, the C++ Predictor once per map.
             n_lanes, n_agents = lane_points.shape[0], agent_feats.shape[0]
             batch = dict(lane_points=lane_points.unsqueeze(0), agent_feats=agent_feats.unsqueeze(0),
                          lane_mask=torch.ones(1, n_lanes, dtype=torch.bool),
                          agent_mask=torch.ones(1, n_agents, dtype=torch.bool), edges=[e0, e1, e2, e3])
+            if lane_local:
+                batch["lane_local"] = lane_local[0].unsqueeze(0)
             out = self.m.rank(batch)
             return out["lane_scores"][0], out["graph2"][0]
 
@@ -135,12 +139,17 @@ class NetworkBackend:
         self.grid = core.HeatmapGeometry.from_config(core.ModelConfig.from_json(json.dumps(cfg)))
         self.sampler = core.GreedySampler(float(cfg["sampler_radius"]), int(cfg["sampler_mean_shift_steps"]))
         self.top_k, self.modes = int(cfg["top_k"]), int(cfg["num_modes"])
+        self.lane_frame = cfg.get("lane_frame") == "lane"
+
+    def rank_inputs(self, f):
+        """The rank stage's numpy inputs of one target's features."""
+        rel = [np.ascontiguousarray(np.asarray(r, dtype=np.int64).reshape(-1, 2).T) for r in f.relations]
+        extra = [np.asarray(f.lane_local, np.float32)] if self.lane_frame else []
+        return [np.asarray(f.lane_points, np.float32), np.asarray(f.agent_feats, np.float32), *rel, *extra]
 
     def predict(self, t: Target):
         f = self.featurizer.featurize(t.graph, t.agents, t.index, t.t_now)
-        rel = [np.ascontiguousarray(np.asarray(r, dtype=np.int64).reshape(-1, 2).T) for r in f.relations]
-        scores, graph2 = self.run_rank(np.asarray(f.lane_points, np.float32),
-                                       np.asarray(f.agent_feats, np.float32), rel)
+        scores, graph2 = self.run_rank(self.rank_inputs(f))
         top = np.argsort(-scores, kind="stable")[: self.top_k].astype(np.int64)
         pieces = np.asarray(f.lane_piece)[top]
         geom, pixel = self.featurizer.raster_cells_for(t.graph, f.frame, [int(p) for p in pieces])
@@ -159,10 +168,9 @@ class TorchBackend(NetworkBackend):
         self.torch, self.name = torch, name
         self.rank, self.heat, self.complete = stages
 
-    def run_rank(self, lane_points, agent_feats, rel):
+    def run_rank(self, inputs):
         with self.torch.inference_mode():
-            s, g = self.rank(self.torch.from_numpy(lane_points), self.torch.from_numpy(agent_feats),
-                             *[self.torch.from_numpy(r) for r in rel])
+            s, g = self.rank(*[self.torch.from_numpy(a) for a in inputs])
         return s.numpy(), g
 
     def run_heat(self, graph2, top, geom, pixel):
@@ -189,9 +197,9 @@ class OnnxBackend(NetworkBackend):
         opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
         self.sessions = [ort.InferenceSession(str(p), opts, providers=["CPUExecutionProvider"]) for p in paths]
 
-    def run_rank(self, lane_points, agent_feats, rel):
-        s, g = self.sessions[0].run(None, dict(lane_points=lane_points, agent_feats=agent_feats,
-                                               **{f"edges{r}": e for r, e in enumerate(rel)}))
+    def run_rank(self, inputs):
+        names = stage_io(self.lane_frame)[0][0]
+        s, g = self.sessions[0].run(None, dict(zip(names, inputs)))
         return s, g
 
     def run_heat(self, graph2, top, geom, pixel):
@@ -225,25 +233,33 @@ def example_inputs(eager: TorchBackend, t: Target):
         rel.append(torch.from_numpy(np.ascontiguousarray((e if len(e) else np.array([[0, 0]])).T)))
     lane_points = torch.from_numpy(np.asarray(f.lane_points, np.float32))
     agent_feats = torch.from_numpy(np.asarray(f.agent_feats, np.float32))
+    extra = [torch.from_numpy(np.asarray(f.lane_local, np.float32))] if eager.lane_frame else []
     with torch.inference_mode():
-        scores, graph2 = eager.rank(lane_points, agent_feats, *rel)
+        scores, graph2 = eager.rank(lane_points, agent_feats, *rel, *extra)
     top = np.argsort(-scores.numpy(), kind="stable")[: eager.top_k].astype(np.int64)
     geom, pixel = eager.featurizer.raster_cells_for(t.graph, f.frame, [int(p) for p in np.asarray(f.lane_piece)[top]])
     heat = (graph2.clone(), torch.from_numpy(top), torch.from_numpy(np.asarray(geom, np.float32)),
             torch.from_numpy(np.asarray(pixel, np.int64)))
     complete = (torch.from_numpy(np.asarray(f.target_hist, np.float32)), torch.zeros(eager.modes, 2))
-    return (lane_points, agent_feats, *rel), heat, complete
+    return (lane_points, agent_feats, *rel, *extra), heat, complete
 
 
-STAGE_IO = (
-    (["lane_points", "agent_feats", "edges0", "edges1", "edges2", "edges3"], ["lane_scores", "graph2"],
-     {"lane_points": {0: "lanes"}, "agent_feats": {0: "agents"}, "edges0": {1: "e0"}, "edges1": {1: "e1"},
-      "edges2": {1: "e2"}, "edges3": {1: "e3"}, "lane_scores": {0: "lanes"}, "graph2": {0: "lanes"}}),
-    (["graph2", "top", "geom", "pixel"], ["heatmap_index", "heatmap_values"],
-     {"graph2": {0: "lanes"}, "top": {0: "k"}, "geom": {0: "k"}, "pixel": {0: "k"},
-      "heatmap_index": {0: "support"}, "heatmap_values": {0: "support"}}),
-    (["target_hist", "ends"], ["trajectories"], {"ends": {0: "modes"}, "trajectories": {0: "modes"}}),
-)
+def stage_io(lane_frame: bool = False):
+    """ONNX input names, output names and dynamic axes of the three stages."""
+    rank_in = ["lane_points", "agent_feats", "edges0", "edges1", "edges2", "edges3"]
+    rank_axes = {"lane_points": {0: "lanes"}, "agent_feats": {0: "agents"}, "edges0": {1: "e0"},
+                 "edges1": {1: "e1"}, "edges2": {1: "e2"}, "edges3": {1: "e3"},
+                 "lane_scores": {0: "lanes"}, "graph2": {0: "lanes"}}
+    if lane_frame:
+        rank_in.append("lane_local")
+        rank_axes["lane_local"] = {0: "lanes"}
+    return (
+        (rank_in, ["lane_scores", "graph2"], rank_axes),
+        (["graph2", "top", "geom", "pixel"], ["heatmap_index", "heatmap_values"],
+         {"graph2": {0: "lanes"}, "top": {0: "k"}, "geom": {0: "k"}, "pixel": {0: "k"},
+          "heatmap_index": {0: "support"}, "heatmap_values": {0: "support"}}),
+        (["target_hist", "ends"], ["trajectories"], {"ends": {0: "modes"}, "trajectories": {0: "modes"}}),
+    )
 
 
 def build_torchscript(stages, examples):
@@ -258,11 +274,11 @@ def build_torchscript(stages, examples):
     return out
 
 
-def export_onnx(stages, examples, folder: Path) -> List[Path]:
+def export_onnx(stages, examples, folder: Path, lane_frame: bool = False) -> List[Path]:
     import warnings
     import torch
     paths = []
-    for (inputs, outputs, axes), module, example, name in zip(STAGE_IO, stages, examples,
+    for (inputs, outputs, axes), module, example, name in zip(stage_io(lane_frame), stages, examples,
                                                                ("rank", "heatmap", "complete")):
         path = folder / f"{name}.onnx"
         with warnings.catch_warnings(), torch.no_grad():
@@ -397,7 +413,8 @@ def main(argv=None) -> int:
               "training/requirements.txt)", file=sys.stderr)
         return 2
     torch.set_num_threads(1)
-    torch.set_num_interop_threads(1)
+    if torch.get_num_interop_threads() != 1:  # settable once per process (a second main() in tests)
+        torch.set_num_interop_threads(1)
 
     model_name, flags = cpu_description()
     print(f"[compare] cpu: {model_name} [{' '.join(flags)}]; {os.cpu_count()} cores; C++ product kernel: "
@@ -426,7 +443,7 @@ def main(argv=None) -> int:
             if backends is None:  # trace and export once, on the first scene's first target
                 examples = example_inputs(eager, targets[0])
                 script = TorchBackend(core, cfg, build_torchscript(stages, examples), "TorchScript")
-                onnx = OnnxBackend(core, cfg, export_onnx(stages, examples, Path(tmp)))
+                onnx = OnnxBackend(core, cfg, export_onnx(stages, examples, Path(tmp), cfg.get("lane_frame") == "lane"))
                 backends = [cpp, eager, script, onnx]
             kept, worst = check_equal(cpp, backends[1:], targets)
             equality[scene] = worst

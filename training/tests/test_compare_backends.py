@@ -38,6 +38,25 @@ def test_every_backend_matches_the_cpp_predictor(tmp_path):
         assert worst["probability"] <= bench.PROB_TOLERANCE, name
 
 
+def test_a_lane_frame_model_runs_on_every_backend(tmp_path):
+    """lane_frame "lane" (random weights): the torch, TorchScript and ONNX stages take lane_local
+    per target and predict what the C++ Predictor predicts from its per-map encodings."""
+    import torch
+    from gohome_training.export import export_weights
+    from gohome_training.featurizer import model_config
+    from gohome_training.modules.gohome import GOHOME
+    bench = load_bench()
+    torch.manual_seed(0)
+    weights = tmp_path / "lane.safetensors"
+    export_weights(GOHOME(model_config({"top_k": 12, "lane_frame": "lane"})), str(weights))
+    out = tmp_path / "compare.json"
+    assert bench.main(["--weights", str(weights), "--locations", "--reps", "1", "--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    for name, worst in res["equality"]["synthetic 2x1:10"].items():
+        assert worst["points_m"] <= bench.POINT_TOLERANCE_M, name
+        assert worst["probability"] <= bench.PROB_TOLERANCE, name
+
+
 def test_check_equal_stops_on_a_backend_that_differs():
     bench = load_bench()
 
