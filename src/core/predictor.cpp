@@ -260,9 +260,13 @@ void PredictOptions::validate(const ModelConfig& cfg) const {
 }
 
 std::vector<std::string> Predictor::set_map(const std::vector<Lanelet>& lanelets) {
-  impl_->graph = LaneGraph::build(lanelets, config());
+  // Built aside and swapped in together, so that a throw leaves the old map and its encodings.
+  LaneGraph graph = LaneGraph::build(lanelets, config());
+  std::vector<RowMatrixXf> encodings(impl_->models.size());
   for (size_t m = 0; m < impl_->models.size(); ++m)  // once per map, not per target
-    if (impl_->models[m].encodes_lanes_per_map()) impl_->models[m].encode_pieces(impl_->graph, impl_->piece_encodings[m]);
+    if (impl_->models[m].encodes_lanes_per_map()) impl_->models[m].encode_pieces(graph, encodings[m]);
+  impl_->graph = std::move(graph);
+  impl_->piece_encodings = std::move(encodings);
   impl_->lanelets = lanelets;
   impl_->has_map = true;
   return impl_->graph.warnings();
