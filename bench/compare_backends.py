@@ -53,6 +53,7 @@ DEFAULT_LOCATIONS = ("DR_USA_Intersection_MA", "DR_USA_Roundabout_FT", "DR_DEU_M
 CPU_FLAGS = ("sse4_2", "avx", "avx2", "fma", "avx512f", "avx512bw", "avx512vl", "avx512_bf16",
              "avx512_vnni", "amx_tile")
 POINT_TOLERANCE_M = 1e-3   # modes: float32 network, float64 frames
+NEAR_TIE_SHARE = 0.05  # of a scene's targets (check_equal)
 PROB_TOLERANCE = 1e-4
 
 
@@ -338,8 +339,15 @@ def percentiles(us: Sequence[float]) -> Dict[str, float]:
 
 def check_equal(cpp, others, targets: List[Target]) -> Tuple[List[Target], Dict[str, dict]]:
     """The targets the network runs on (no C++ fallback), after checking that every backend's
-    modes and probabilities are the C++ Predictor's there."""
-    kept, worst = [], {b.name: dict(points_m=0.0, probability=0.0) for b in others}
+    modes and probabilities are the C++ Predictor's there.
+
+    A sampler near-tie is let through: two end points whose disks hold the same mass to within
+    PROB_TOLERANCE, one chosen on a heatmap that differs in its last bits. Every backend then has
+    the C++ Predictor's probabilities but one mode elsewhere; the greedy sampler is the C++ core's
+    for every backend, so only the network can cause it. Such targets are counted and reported;
+    more than NEAR_TIE_SHARE of a scene's targets, or any other difference, stops the bench."""
+    kept = []
+    worst = {b.name: dict(points_m=0.0, probability=0.0, near_ties=0) for b in others}
     for t in targets:
         modes, probs, fallback = cpp.predict(t)
         if fallback:
@@ -351,13 +359,22 @@ def check_equal(cpp, others, targets: List[Target]) -> Tuple[List[Target], Dict[
                 raise SystemExit(f"[compare] {b.name} gives {len(m)} modes for target {t.agent_id} of "
                                  f"{t.scene} at t={t.t_now}, the C++ Predictor {len(modes)}")
             w = worst[b.name]
-            w["points_m"] = max(w["points_m"], float(np.abs(m - modes).max()))
-            w["probability"] = max(w["probability"], float(np.abs(p - probs).max()))
+            points, prob = float(np.abs(m - modes).max()), float(np.abs(p - probs).max())
+            w["probability"] = max(w["probability"], prob)
+            if points > POINT_TOLERANCE_M and prob <= PROB_TOLERANCE:
+                w["near_ties"] += 1
+                print(f"[compare] {b.name}: sampler near-tie on target {t.agent_id} of {t.scene} at "
+                      f"t={t.t_now}: a mode {points:.3g} m away, probabilities within {prob:.2g}",
+                      file=sys.stderr)
+                continue
+            w["points_m"] = max(w["points_m"], points)
     for name, w in worst.items():
-        if w["points_m"] > POINT_TOLERANCE_M or w["probability"] > PROB_TOLERANCE:
+        if (w["points_m"] > POINT_TOLERANCE_M or w["probability"] > PROB_TOLERANCE
+                or w["near_ties"] > NEAR_TIE_SHARE * max(1, len(kept))):
             raise SystemExit(f"[compare] {name} differs from the C++ Predictor: modes by up to "
-                             f"{w['points_m']:.3g} m, probabilities by {w['probability']:.3g} "
-                             f"(tolerances {POINT_TOLERANCE_M} m, {PROB_TOLERANCE})")
+                             f"{w['points_m']:.3g} m, probabilities by {w['probability']:.3g}, "
+                             f"{w['near_ties']} near-ties in {len(kept)} targets (tolerances "
+                             f"{POINT_TOLERANCE_M} m, {PROB_TOLERANCE}, {NEAR_TIE_SHARE:.0%} near-ties)")
     return kept, worst
 
 

@@ -78,3 +78,33 @@ def test_check_equal_stops_on_a_backend_that_differs():
     assert kept == targets and worst["same"]["points_m"] == pytest.approx(1e-5)
     with pytest.raises(SystemExit, match="off differs from the C\\+\\+ Predictor"):
         bench.check_equal(Cpp("C++", 0.0), [Fixed("off", 0.01)], targets)
+
+
+def test_check_equal_lets_a_rare_sampler_near_tie_through():
+    """One target of 40 with one mode elsewhere but the same probabilities: counted, not fatal;
+    the same on 3 of 40 (above NEAR_TIE_SHARE) stops the bench."""
+    bench = load_bench()
+
+    class Cpp:
+        name = "C++"
+
+        def predict(self, t):
+            return np.zeros((6, 30, 2)), np.full(6, 1 / 6), False
+
+    class Flips:
+        name = "flips"
+
+        def __init__(self, flipped):
+            self.flipped = flipped
+
+        def predict(self, t):
+            modes = np.zeros((6, 30, 2))
+            if t.agent_id in self.flipped:
+                modes[2] += 0.3
+            return modes, np.full(6, 1 / 6)
+
+    targets = [bench.Target("s", None, None, 0, i, 0.0) for i in range(40)]
+    kept, worst = bench.check_equal(Cpp(), [Flips({7})], targets)
+    assert len(kept) == 40 and worst["flips"]["near_ties"] == 1 and worst["flips"]["points_m"] == 0.0
+    with pytest.raises(SystemExit, match="3 near-ties in 40 targets"):
+        bench.check_equal(Cpp(), [Flips({1, 2, 3})], targets)
