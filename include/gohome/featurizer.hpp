@@ -24,8 +24,10 @@ struct Features {
   int num_lanes = 0;
   int num_agents = 0;
   RowMatrixXf lane_points;   // (max_lanes, lane_points*5); rows >= num_lanes unused
-  // lane_frame "lane" only (else empty): the same lanes each in its own frame (piece_local_points)
+  // lane_frame "lane" only (else empty): the same lanes each in its own frame (piece_local_points),
+  // written unless featurize() was told LaneLocal::kSkip; lane_local_valid says whether it was.
   RowMatrixXf lane_local;
+  bool lane_local_valid = false;
   std::vector<int> lane_piece;  // (num_lanes) index into LaneGraph::pieces()
   std::array<std::vector<std::pair<int, int>>, kNumRelations> relations;  // (dst, src)
   RowMatrixXf agent_feats;   // (max_agents, hist_steps*6)
@@ -46,6 +48,10 @@ struct RasterCells {
   std::vector<int32_t> pixel;  // same rows; -1 outside the heatmap
 };
 
+// Whether featurize() writes Features::lane_local (lane_frame "lane"). A caller that encodes the
+// map's pieces once (Model::encode_pieces, as the Predictor does) does not read it.
+enum class LaneLocal { kFill, kSkip };
+
 class Featurizer {
  public:
   explicit Featurizer(const ModelConfig& cfg);
@@ -56,7 +62,7 @@ class Featurizer {
   // or that state is not finite. Other agents with a non-finite state are left out.
   // Lanes and agents are ordered by distance, ties to the lower piece (agent) index.
   void featurize(const LaneGraph& graph, const std::vector<Agent>& agents, size_t target_index,
-                 double t_now, Features& out) const;
+                 double t_now, Features& out, LaneLocal lane_local = LaneLocal::kFill) const;
   // Raster cell geometry for lanes lanes[0..n) (indices into Features lanes, not pieces).
   // Buffers are sized for max(n, top_k) lanes once. Throws InputError on a lane out of range.
   void raster_cells(const LaneGraph& graph, const Features& f, const int* lanes, int n,

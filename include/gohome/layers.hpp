@@ -173,20 +173,28 @@ struct MultiHeadAttention {
 };
 
 struct GraphScratch {
-  RowMatrixXf agg;  // (max_nodes, 5C): [F, sum pred, sum succ, sum left, sum right]
+  RowMatrixXf agg;   // (max_nodes, 5C): [F, sum pred, sum succ, left sums, right sums]
+  RowMatrixXf side;  // (max_nodes, C): the product of one side relation's sums
+  std::vector<int> slot;  // (max_nodes) a node's row among the current side relation's sums, -1 none
+  std::array<std::vector<int>, 2> side_nodes;  // left, right: the node of each row of sums
   void reserve(int max_nodes, int channels);
 };
 
 // Lane-graph convolution: y = ReLU(LN(f W_self^T + b + sum_r scatter_add_dst(f[src] W_r^T))).
-// Computed as [f, A_pred f, A_succ f, A_left f, A_right f] [W_self W_pred W_succ W_left W_right]^T
-// (the same sum, one product). y may alias f. InputError if a pair is out of range.
+// Computed as [f, A_pred f, A_succ f] [W_self W_pred W_succ]^T (one product over every node), plus
+// A_r f W_r^T for left and right over only the nodes that have such a neighbour (about a quarter
+// of the lanes on INTERACTION maps), added to their rows. y may alias f. InputError if a pair is
+// out of range.
 struct GraphConv {
   RowMatrixXf weight;  // (C, 5C): self, pred, succ, left, right side by side
   RowVectorXf bias;    // (C) self.bias
   LayerNorm norm;
-  // weight packed by load(); a layer assembled by hand (empty) takes the plain Eigen product.
-  PackedMatrix packed;
+  // From pack() (load() calls it): [self pred succ] and left, right. A layer assembled by hand and
+  // not packed takes the plain Eigen product over all five blocks.
+  PackedMatrix packed_dense;
+  std::array<PackedMatrix, 2> packed_side;
   static GraphConv load(const TensorMap& t, const std::string& prefix, int channels);
+  void pack();
   void apply(ConstMat f, const RelationLists& relations, OutMat y, GraphScratch& s) const;
 };
 

@@ -256,8 +256,9 @@ void select_agents(const Featurizer& fz, const TargetFrame& tf, const std::vecto
 }  // namespace
 
 void Featurizer::featurize(const LaneGraph& graph, const std::vector<Agent>& agents, size_t target_index,
-                           double t_now, Features& out) const {
+                           double t_now, Features& out, LaneLocal lane_local) const {
   const ModelConfig& cfg = cfg_;
+  out.lane_local_valid = false;
   if (target_index >= agents.size())
     throw InputError("featurize: target index " + std::to_string(target_index) + " out of range (" +
                      std::to_string(agents.size()) + " agents)");
@@ -275,8 +276,10 @@ void Featurizer::featurize(const LaneGraph& graph, const std::vector<Agent>& age
   out.frame = Pose2{now.x, now.y, now.yaw};
   const TargetFrame tf(out.frame, cfg.input_range);
   select_lanes(cfg, graph, tf, out);
-  if (cfg.lane_frame == "lane")
+  if (cfg.lane_frame == "lane" && lane_local == LaneLocal::kFill) {
     for (int l = 0; l < out.num_lanes; ++l) piece_local_points(graph, out.lane_piece[l], out.lane_local.row(l).data());
+    out.lane_local_valid = true;
+  }
   lane_relations(graph, out);
   select_agents(*this, tf, agents, target_index, t_now, out);
   // Target history for trajectory completion: [x, y, valid] of agent 0.

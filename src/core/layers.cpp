@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "gohome/errors.hpp"
+#include "gohome/lane_graph.hpp"  // Relation
 
 namespace gohome::nn {
 
@@ -379,6 +380,9 @@ void MultiHeadAttention::apply(ConstMat xq, ConstMat xkv, const uint8_t* key_val
 void GraphScratch::reserve(int max_nodes, int channels) {
   if (agg.rows() < max_nodes || agg.cols() != (1 + kNumRelations) * channels)
     agg.resize(max_nodes, (1 + kNumRelations) * channels);
+  if (side.rows() < max_nodes || side.cols() != channels) side.resize(max_nodes, channels);
+  if (slot.size() < static_cast<size_t>(max_nodes)) slot.assign(static_cast<size_t>(max_nodes), -1);
+  for (auto& nodes : side_nodes) nodes.reserve(static_cast<size_t>(max_nodes));
 }
 
 GraphConv GraphConv::load(const TensorMap& t, const std::string& prefix, int channels) {
@@ -390,30 +394,67 @@ GraphConv GraphConv::load(const TensorMap& t, const std::string& prefix, int cha
         matrix_param(t, prefix + "." + kRelationNames[r] + ".weight", channels, channels);
   g.bias = vector_param(t, prefix + ".self.bias", channels);
   g.norm = LayerNorm::load(t, prefix + ".norm", channels);
-  g.packed = PackedMatrix(g.weight);
+  g.pack();
   return g;
+}
+
+void GraphConv::pack() {
+  const Index c = weight.rows();
+  packed_dense = PackedMatrix(weight.leftCols(3 * c));
+  packed_side[0] = PackedMatrix(weight.middleCols(3 * c, c));
+  packed_side[1] = PackedMatrix(weight.rightCols(c));
 }
 
 void GraphConv::apply(ConstMat f, const RelationLists& relations, OutMat y,
                       GraphScratch& s) const {
   const Index n = f.rows(), c = f.cols();
   if (n == 0) return;
-  auto agg = s.agg.topRows(n);
-  agg.leftCols(c) = f;
-  agg.rightCols(kNumRelations * c).setZero();
-  for (int r = 0; r < kNumRelations; ++r) {
-    for (const auto& [dst, src] : relations[r]) {
+  for (int r = 0; r < kNumRelations; ++r)
+    for (const auto& [dst, src] : relations[r])
       if (dst < 0 || dst >= n || src < 0 || src >= n)
         throw InputError(std::string("graph relation '") + kRelationNames[r] + "': pair (" +
                          std::to_string(dst) + ", " + std::to_string(src) +
                          ") outside the " + std::to_string(n) + " lanes");
-      agg.block(dst, (1 + r) * c, 1, c) += f.row(src);
-    }
-  }
-  if (packed.rows() == weight.rows() && packed.depth() == weight.cols())
-    gemm_packed(agg, packed, bias.data(), y);
-  else
+  auto agg = s.agg.topRows(n);
+  agg.leftCols(c) = f;
+  const bool packed = packed_dense.rows() == weight.rows() && packed_dense.depth() == 3 * c;
+  if (!packed) {  // hand-assembled layer: all five blocks dense, one product
+    agg.rightCols(kNumRelations * c).setZero();
+    for (int r = 0; r < kNumRelations; ++r)
+      for (const auto& [dst, src] : relations[r]) agg.block(dst, (1 + r) * c, 1, c) += f.row(src);
     linear_nt(agg, weight, bias, y);
+    norm.apply(y);
+    relu(y);
+    return;
+  }
+  // Every sum is gathered before y is written (y may alias f).
+  agg.middleCols(c, 2 * c).setZero();
+  for (int r = kPred; r <= kSucc; ++r)
+    for (const auto& [dst, src] : relations[r]) agg.block(dst, (1 + r) * c, 1, c) += f.row(src);
+  for (int side = 0; side < 2; ++side) {
+    auto& nodes = s.side_nodes[side];
+    nodes.clear();
+    const Index col = (3 + side) * c;
+    for (const auto& [dst, src] : relations[kLeft + side]) {
+      int& row = s.slot[static_cast<size_t>(dst)];
+      if (row < 0) {
+        row = static_cast<int>(nodes.size());
+        nodes.push_back(dst);
+        agg.block(row, col, 1, c).setZero();
+      }
+      agg.block(row, col, 1, c) += f.row(src);
+    }
+    for (int node : nodes) s.slot[static_cast<size_t>(node)] = -1;
+  }
+  gemm_packed(agg.leftCols(3 * c), packed_dense, bias.data(), y);
+  for (int side = 0; side < 2; ++side) {
+    const auto& nodes = s.side_nodes[side];
+    const Index m = static_cast<Index>(nodes.size());
+    if (m == 0) continue;
+    auto prod = s.side.topRows(m);
+    gemm_packed(agg.block(0, (3 + side) * c, m, c), packed_side[side], nullptr, prod);
+    for (Index i = 0; i < m; ++i) y.row(nodes[static_cast<size_t>(i)]) += prod.row(i);
+  }
   norm.apply(y);
   relu(y);
 }

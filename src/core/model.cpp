@@ -258,9 +258,9 @@ void Model::rank(const Features& f, Workspace& ws, const RowMatrixXf* piece_enco
         join_in.row(l).head(C) = piece_encodings->row(q);
       }
     } else {
-      if (f.lane_local.rows() < L || f.lane_local.cols() != cfg_.lane_points * kLanePointDim)
-        throw InputError("model rank: lane_frame \"lane\" needs lane_local (featurize with this config) "
-                         "or the map's piece encodings");
+      if (!f.lane_local_valid || f.lane_local.rows() < L || f.lane_local.cols() != cfg_.lane_points * kLanePointDim)
+        throw InputError("model rank: lane_frame \"lane\" needs lane_local (featurize with this config, "
+                         "LaneLocal::kFill) or the map's piece encodings");
       m.lane_enc.apply(f.lane_local.topRows(L), cfg_.lane_points, s.lanes, join_in.leftCols(C));
     }
     auto pose_h = s.lane_pose_h.topRows(L);

@@ -160,7 +160,8 @@ struct Predictor::Impl {
                    const AgentState& now, const PredictOptions& options, Prediction& p,
                    std::string& reason) {
     const ModelConfig& cfg = models.front().config();
-    featurizer.featurize(graph, agents, target_index, t_now, features);
+    // Lane-frame models read the map's piece encodings (set_map), never lane_local.
+    featurizer.featurize(graph, agents, target_index, t_now, features, LaneLocal::kSkip);
     if (features.num_lanes == 0) {
       reason = "no lane inside the input square";
       return false;

@@ -75,7 +75,7 @@ void bind_features(py::module_& m) {
       }, "(num_lanes, lane_points, 5)")
       .def_property_readonly("lane_local", [](const Features& f) {
         const int p = static_cast<int>(f.lane_local.cols()) / kLanePointDim;
-        return rows_to_np(f.lane_local, f.lane_local.rows() ? f.num_lanes : 0, p, kLanePointDim);
+        return rows_to_np(f.lane_local, f.lane_local_valid ? f.num_lanes : 0, p, kLanePointDim);
       }, "(num_lanes, lane_points, 5), lane_frame \"lane\" only (else no rows)")
       .def_property_readonly("lane_piece", [](const Features& f) {
         std::vector<int64_t> v(f.lane_piece.begin(), f.lane_piece.begin() + f.num_lanes);

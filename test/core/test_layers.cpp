@@ -387,49 +387,72 @@ TEST(Layers, AttentionWithNoValidKeyGivesOutputBias) {
   }
 }
 
+// Both paths: the hand-assembled layer (one product over five dense blocks) and the packed one
+// (left and right only over the nodes that have such a neighbour), against a dense adjacency.
 TEST(Layers, GraphConvMatchesDenseAdjacency) {
   std::mt19937 rng(10);
-  const int c = 8, n = 6;
+  const int c = 8, n = 7;
   Linear self = random_linear(c, c, rng);
   std::array<RowMatrixXf, 4> wr;
   for (auto& w : wr) w = random_matrix(c, c, rng, 0.3f);
-  GraphConv g;
-  g.weight.resize(c, 5 * c);
-  g.weight.leftCols(c) = self.weight;
-  for (int r = 0; r < 4; ++r) g.weight.middleCols((r + 1) * c, c) = wr[r];
-  g.bias = self.bias;
-  g.norm = random_norm(c, rng);
-  RelationLists rel;
-  rel[kPred] = {{1, 0}, {2, 1}, {3, 1}, {3, 1}};  // duplicate pair counts twice
-  rel[kSucc] = {{0, 1}, {1, 2}, {1, 3}};
-  rel[kLeft] = {{4, 5}};
-  rel[kRight] = {{5, 4}, {0, 4}};
-  RowMatrixXf f = random_matrix(n, c, rng), y(n, c);
-  GraphScratch s;
-  s.reserve(n, c);
-  g.apply(f, rel, y, s);
+  GraphConv hand;
+  hand.weight.resize(c, 5 * c);
+  hand.weight.leftCols(c) = self.weight;
+  for (int r = 0; r < 4; ++r) hand.weight.middleCols((r + 1) * c, c) = wr[r];
+  hand.bias = self.bias;
+  hand.norm = random_norm(c, rng);
+  GraphConv packed = hand;
+  packed.pack();
 
-  // Dense: pre = F Ws^T + b + sum_r A_r F W_r^T, A_r[dst][src] = number of pairs.
-  RowMatrixXf pre = (f * self.weight.transpose()).rowwise() + self.bias;
-  for (int r = 0; r < 4; ++r) {
-    Eigen::MatrixXf adj = Eigen::MatrixXf::Zero(n, n);
-    for (auto [dst, src] : rel[r]) adj(dst, src) += 1;
-    pre += adj * f * wr[r].transpose();
+  std::vector<RelationLists> cases(3);
+  cases[0][kPred] = {{1, 0}, {2, 1}, {3, 1}, {3, 1}};  // duplicate pair counts twice
+  cases[0][kSucc] = {{0, 1}, {1, 2}, {1, 3}};
+  cases[0][kLeft] = {{4, 5}, {6, 5}, {4, 6}};  // node 4 twice: one row of sums
+  cases[0][kRight] = {{5, 4}, {0, 4}};
+  cases[1][kPred] = {{1, 0}};  // no side neighbours at all
+  for (int i = 0; i < n; ++i) {  // every node has both side neighbours
+    cases[2][kLeft].push_back({i, (i + 1) % n});
+    cases[2][kRight].push_back({(i + 1) % n, i});
   }
-  for (int i = 0; i < n; ++i) {
-    auto ref = ref_layernorm(std::vector<double>(pre.row(i).data(), pre.row(i).data() + c), g.norm);
-    for (int e = 0; e < c; ++e) EXPECT_NEAR(y(i, e), std::max(0.0, ref[e]), 1e-4);
+  for (size_t k = 0; k < cases.size(); ++k) {
+    const RelationLists& rel = cases[k];
+    RowMatrixXf f = random_matrix(n, c, rng);
+    // Dense: pre = F Ws^T + b + sum_r A_r F W_r^T, A_r[dst][src] = number of pairs.
+    RowMatrixXf pre = (f * self.weight.transpose()).rowwise() + self.bias;
+    for (int r = 0; r < 4; ++r) {
+      Eigen::MatrixXf adj = Eigen::MatrixXf::Zero(n, n);
+      for (auto [dst, src] : rel[r]) adj(dst, src) += 1;
+      pre += adj * f * wr[r].transpose();
+    }
+    for (const GraphConv* g : {&hand, &packed}) {
+      SCOPED_TRACE(std::string(g == &hand ? "hand-assembled" : "packed") + ", case " + std::to_string(k));
+      RowMatrixXf x = f, y(n, c);
+      GraphScratch s;
+      s.reserve(n, c);
+      g->apply(x, rel, y, s);
+      for (int i = 0; i < n; ++i) {
+        auto ref = ref_layernorm(std::vector<double>(pre.row(i).data(), pre.row(i).data() + c), g->norm);
+        for (int e = 0; e < c; ++e) EXPECT_NEAR(y(i, e), std::max(0.0, ref[e]), 1e-4);
+      }
+      g->apply(x, rel, y, s);  // the scratch is clean for the next call
+      g->apply(x, rel, x, s);  // in place
+      EXPECT_LT((x - y).cwiseAbs().maxCoeff(), 1e-6f);
+    }
   }
-  g.apply(f, rel, f, s);  // in place
-  EXPECT_LT((f - y).cwiseAbs().maxCoeff(), 1e-6f);
 
-  rel[kLeft].push_back({2, 6});
-  try {
-    g.apply(y, rel, y, s);
-    FAIL() << "expected InputError";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("left"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("(2, 6)"), std::string::npos) << e.what();
+  for (const GraphConv* g : {&hand, &packed}) {
+    RelationLists rel = cases[0];
+    rel[kLeft].push_back({2, 7});
+    RowMatrixXf y = random_matrix(n, c, rng);
+    GraphScratch s;
+    s.reserve(n, c);
+    try {
+      g->apply(y, rel, y, s);
+      FAIL() << "expected InputError";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("left"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("(2, 7)"), std::string::npos) << e.what();
+    }
   }
 }
 

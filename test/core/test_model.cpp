@@ -501,6 +501,20 @@ TEST(Model, LaneFramePerMapEncodingsEqualPerTargetOnes) {
   }
   const RowMatrixXf short_map = pieces.topRows(3);
   EXPECT_THROW(model.rank(f0, per_map, &short_map), InputError);
+  // Featurized without lane_local (as the Predictor does): the per-map path ranks the same, the
+  // per-target path refuses rather than encode stale rows.
+  Features skipped;
+  fz.featurize(graph, agents, 0, 1.1, skipped, LaneLocal::kSkip);
+  EXPECT_FALSE(skipped.lane_local_valid);
+  EXPECT_TRUE(f0.lane_local_valid);
+  Workspace from_skipped;
+  model.rank(skipped, from_skipped, &pieces);
+  model.rank(f0, per_map, &pieces);
+  EXPECT_EQ(from_skipped.top_lanes, per_map.top_lanes);
+  EXPECT_EQ((from_skipped.lane_scores.head(f0.num_lanes) - per_map.lane_scores.head(f0.num_lanes)).cwiseAbs().maxCoeff(), 0.0f);
+  EXPECT_THROW(model.rank(skipped, from_skipped), InputError);
+  fz.featurize(graph, agents, 4, 1.1, f1, LaneLocal::kSkip);  // a filled Features, reused: no stale rows
+  EXPECT_THROW(model.rank(f1, per_target), InputError);
   ModelConfig target_cfg;
   const Model target(WeightsFile::from_tensors(target_cfg, Model::random_tensors(target_cfg, 5)));
   EXPECT_FALSE(target.encodes_lanes_per_map());

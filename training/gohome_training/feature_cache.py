@@ -341,6 +341,7 @@ class CachedDataset(torch.utils.data.Dataset):
                 ids.append(by_digest[d])
             self._graph_of.append(ids)
         self._graphs: Dict[int, object] = {}
+        self._local: Dict[int, np.ndarray] = {}
         self._core_cfg = None
         self._featurizer = None
         self.dropped: Dict[str, int] = {}
@@ -362,10 +363,7 @@ class CachedDataset(torch.utils.data.Dataset):
         f["graph"] = self._graph_of[si][int(shard.arrays["sample_map"][li])]
         f["index"] = int(i)
         if self.cfg.get("lane_frame") == "lane":  # a function of the map: not in the cache
-            if self._featurizer is None:
-                self._featurizer = _core.Featurizer(to_core_config(self.cfg))
-            f["lane_local"] = self._featurizer.piece_local_points(self.lane_graph(f["graph"]),
-                                                                  f["lane_piece"].tolist())
+            f["lane_local"] = self.piece_local_table(f["graph"])[np.asarray(f["lane_piece"], np.int64)]
         return f
 
     def sample_id(self, i: int) -> str:
@@ -397,6 +395,18 @@ class CachedDataset(torch.utils.data.Dataset):
             graph = _core.LaneGraph.build(to_core_lanelets(self.shards[si].lanelets(j)), self._core_cfg)
             self._graphs[g] = graph
         return graph
+
+    def piece_local_table(self, g: int) -> np.ndarray:
+        """Featurizer.piece_local_points of every piece of graph g, (pieces, lane_points, 5):
+        computed once per graph, so an item only gathers its lanes' rows."""
+        table = self._local.get(g)
+        if table is None:
+            if self._featurizer is None:
+                self._featurizer = _core.Featurizer(to_core_config(self.cfg))
+            graph = self.lane_graph(g)
+            table = self._featurizer.piece_local_points(graph, list(range(graph.num_pieces)))
+            self._local[g] = table
+        return table
 
     def release(self) -> None:
         for s in self.shards:

@@ -160,6 +160,24 @@ def test_cache_items_equal_the_featurizer_output(tree, tmp_path, cfg, mirror):
     assert len(ds._graph_source) == (4 if mirror else 2)
 
 
+def test_cache_items_of_a_lane_frame_config_carry_the_featurizer_lane_local(tree, tmp_path, cfg):
+    """lane_local is not cached (a function of the map): the dataset gathers it from a per-graph
+    table, and must give the featurizer's rows, in the item's lane order."""
+    lane_cfg = dict(cfg, lane_frame="lane")
+    files = source_files(f"interaction:inputs={tree}/interaction/recorded_trackfiles,"
+                         f"map={tree}/interaction/maps")
+    ds = CachedDataset(FeatureCache(tmp_path, lane_cfg, 10).ensure(files, workers=1), lane_cfg)
+    refs = [_in_memory(f, lane_cfg) for f in files]
+    i = 0
+    for r in refs:
+        for j in range(len(r)):
+            item, ref = ds[i], r[j]
+            assert "lane_local" in ref and item["lane_local"].shape == ref["lane_local"].shape
+            _equal_items(item, ref)
+            i += 1
+    assert i == len(ds) > 0
+
+
 def test_cache_is_reused_and_rebuilt_when_its_inputs_change(tree, tmp_path, cfg):
     src = tmp_path / "tracks" / "SYN_A"
     src.mkdir(parents=True)
