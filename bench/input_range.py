@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from gohome_training import _core
-from gohome_training.datasets.samples import WindowSpec, ground_truth, scenario_samples
+from gohome_training.datasets.samples import WindowSpec, evenly_spaced_windows, ground_truth
 from gohome_training.datasets.interaction import scenario_name_of
 from gohome_training.datasets.splits import load_split, split_files
 from gohome_training.featurizer import to_core_agents, to_core_lanelets
@@ -59,11 +59,8 @@ def main() -> int:
     locations = sorted({scenario_name_of(sf.path) for sf in split_files("val", parts=("interaction",))})
     for loc in locations:
         scenarios = load_split("val", parts=("interaction",), locations=[loc])
-        windows = [(sc, s) for sc in scenarios
-                   for s in scenario_samples(sc, spec, require_future=True, classes=cfg.classes)]
-        pick = np.linspace(0, len(windows) - 1, min(args.windows, len(windows))).round().astype(int)
         current = None
-        for sc, s in (windows[i] for i in pick):
+        for sc, s in evenly_spaced_windows(scenarios, spec, args.windows, cfg.classes):
             gt = ground_truth(s, steps)
             if gt is None:
                 continue

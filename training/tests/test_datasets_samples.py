@@ -53,3 +53,18 @@ def test_ground_truth():
     gt = ground_truth(s, 3)
     np.testing.assert_allclose(gt.xy[:, 0], [5, 6, 7])
     assert ground_truth(s, 16) is None   # steps 5..20, the track ends at 19
+
+
+def test_evenly_spaced_windows_spread_over_scenarios_in_order():
+    from gohome_training.datasets.samples import evenly_spaced_windows
+    spec = WindowSpec(hist_steps=10, future_steps=10, stride=1)
+    a = Scenario("commonroad", "a", [], [track(1, range(30))], dt=0.1)  # current steps 9..19: 11
+    b = Scenario("commonroad", "b", [], [track(2, range(20))], dt=0.1)  # 9: 1 window
+    every = [(sc.name, s.sample_id) for sc in (a, b) for s in scenario_samples(sc, spec)]
+    assert len(every) == 12
+    got = [(sc.name, s.sample_id) for sc, s in evenly_spaced_windows([a, b], spec, 4)]
+    # indices round(linspace(0, 11, 4)) = 0, 4, 7, 11: both ends, in order, no repeats
+    assert got == [every[i] for i in (0, 4, 7, 11)]
+    assert [(sc.name, s.sample_id) for sc, s in evenly_spaced_windows([a, b], spec, 100)] == every
+    assert evenly_spaced_windows([a, b], spec, 0) == []
+    assert evenly_spaced_windows([], spec, 5) == []

@@ -17,7 +17,7 @@ sample_id (docs/predictions.md):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, Iterable, List, Optional
+from typing import Dict, Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -107,6 +107,18 @@ class GroundTruth:
     xy: np.ndarray     # (T, 2) at t_now + (i+1) dt
     yaw: np.ndarray    # (T,)
     vxy: np.ndarray    # (T, 2)
+
+
+def evenly_spaced_windows(scenarios: Sequence[Scenario], spec: WindowSpec, n: int,
+                          classes: Iterable[str] = VEHICLE_CLASSES) -> List[Tuple[Scenario, Sample]]:
+    """At most n of the scenarios' windows with a full future, evenly spaced over all of them in
+    order (each scenario keeps about its share), as (scenario, sample) pairs."""
+    windows = [(sc, s) for sc in scenarios
+               for s in scenario_samples(sc, spec, require_future=True, classes=classes)]
+    if n <= 0 or not windows:
+        return []
+    pick = np.unique(np.linspace(0, len(windows) - 1, min(int(n), len(windows))).round().astype(np.int64))
+    return [windows[i] for i in pick]
 
 
 def ground_truth(sample: Sample, future_steps: int) -> Optional[GroundTruth]:
