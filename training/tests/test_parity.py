@@ -94,13 +94,18 @@ def parity_samples(default_cfg):
     return ds, picked
 
 
+def exported_random_model(tmp_path, cfg, seed: int, name: str):
+    """A torch-initialised GOHOME of cfg (eval mode), its exported weights and a Featurizer."""
+    torch.manual_seed(seed)
+    model = GOHOME(cfg).eval()
+    path = tmp_path / f"{name}.safetensors"
+    export_weights(model, str(path))
+    return model, path, Featurizer(cfg)
+
+
 def test_parity_random_init(tmp_path, default_cfg, parity_samples):
     _, picked = parity_samples
-    torch.manual_seed(0)
-    model = GOHOME(default_cfg).eval()
-    path = tmp_path / "random.safetensors"
-    export_weights(model, str(path))
-    featurizer = Featurizer(default_cfg)
+    model, path, featurizer = exported_random_model(tmp_path, default_cfg, 0, "random")
     for s in picked:
         compare(model, path, featurizer, s, f"random/{s.sample_id}")
 
@@ -110,12 +115,7 @@ def test_parity_lane_frame(tmp_path, default_cfg, parity_samples):
     encodings computed once per map (encode_pieces, the Predictor's path)."""
     from gohome_training.featurizer import model_config
     _, picked = parity_samples
-    cfg = model_config({"lane_frame": "lane"})
-    torch.manual_seed(1)
-    model = GOHOME(cfg).eval()
-    path = tmp_path / "lane.safetensors"
-    export_weights(model, str(path))
-    featurizer = Featurizer(cfg)
+    model, path, featurizer = exported_random_model(tmp_path, model_config({"lane_frame": "lane"}), 1, "lane")
     for s in picked:
         compare(model, path, featurizer, s, f"lane/{s.sample_id}")
         compare(model, path, featurizer, s, f"lane-per-map/{s.sample_id}", per_map=True)
