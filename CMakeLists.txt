@@ -6,6 +6,11 @@ project(gohome VERSION 0.1.0 LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+# The Python package's build (scikit-build-core) links the core as a shared library too, so that
+# the wheel carries it with its glibc-hwcaps levels (below; cmake/python.cmake).
+if(SKBUILD)
+  set(BUILD_SHARED_LIBS ON)
+endif()
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
@@ -34,6 +39,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 
+include(cmake/gohome-extras.cmake)   # the core's Eigen ABI (below), for every target here
 if(GOHOME_WITH_ROS)
   include(cmake/ros.cmake)   # catkin_package(), messages, nodelet, LCM, tools
 endif()
@@ -57,6 +63,47 @@ if(GOHOME_NATIVE)
   target_compile_options(gohome_core PUBLIC -march=native)
 endif()
 target_compile_definitions(gohome_core PUBLIC $<$<CONFIG:Release>:EIGEN_NO_DEBUG>)
+# Eigen's alignment follows the widest vector the compiler targets (16 bytes baseline, 32 AVX,
+# 64 AVX-512): heap blocks (plain malloc at 16, a malloc with an offset above it) and the layout of
+# fixed-size members. The glibc-hwcaps builds below and whatever links the core (a baseline
+# build) pass Eigen objects to each other and free each other's blocks, so every one of them
+# holds the same values: heap blocks at 64 bytes, fixed-size members at 16.
+# (cmake/gohome-extras.cmake, included at the top, declares them for this package.)
+target_compile_definitions(gohome_core PUBLIC ${GOHOME_EIGEN_ABI})
+
+# ---- the core again for newer x86-64 levels (glibc-hwcaps) ---------------------------------
+# The product kernels pick AVX-512 / AVX2 / plain at run time, but the rest of the core (Eigen's
+# element-wise work, layer norms, attention, the featurizer, the sampler) compiles for baseline
+# x86-64 (SSE2). So the shared core is built twice more, with -march=x86-64-v3 (AVX2, FMA) and
+# -march=x86-64-v4 (AVX-512), as glibc-hwcaps/<level>/libgohome_core.so beside the baseline one.
+# glibc's loader (2.33 and later) loads the best level this CPU runs, for every program and module
+# linked to the library (docs/benchmarks.md, "glibc-hwcaps": 24 % off a lane-frame target on AVX-512). A static
+# core (plain CMake) stays baseline only.
+set(GOHOME_HWCAPS_LEVELS "")
+get_target_property(GOHOME_CORE_TYPE gohome_core TYPE)
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64"
+   AND GOHOME_CORE_TYPE STREQUAL "SHARED_LIBRARY" AND NOT GOHOME_NATIVE)
+  option(GOHOME_HWCAPS "Also build the shared core for x86-64-v3 and x86-64-v4 (glibc-hwcaps)" ON)
+  if(GOHOME_HWCAPS)
+    set(GOHOME_HWCAPS_LEVELS x86-64-v3 x86-64-v4)
+  endif()
+endif()
+if(CMAKE_LIBRARY_OUTPUT_DIRECTORY)
+  set(GOHOME_LIB_OUTPUT_DIR ${CMAKE_LIBRARY_OUTPUT_DIRECTORY})
+else()
+  set(GOHOME_LIB_OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
+endif()
+foreach(level ${GOHOME_HWCAPS_LEVELS})
+  string(REPLACE "-" "_" id ${level})
+  add_library(gohome_core_${id} SHARED ${GOHOME_CORE_SOURCES} ${GOHOME_KERNEL_SOURCES})
+  target_include_directories(gohome_core_${id} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
+  target_link_libraries(gohome_core_${id} PUBLIC Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json)
+  target_compile_options(gohome_core_${id} PRIVATE -Wall -Wextra -march=${level})
+  target_compile_definitions(gohome_core_${id} PUBLIC $<$<CONFIG:Release>:EIGEN_NO_DEBUG> ${GOHOME_EIGEN_ABI})
+  set_target_properties(gohome_core_${id} PROPERTIES OUTPUT_NAME gohome_core
+                        LIBRARY_OUTPUT_DIRECTORY ${GOHOME_LIB_OUTPUT_DIR}/glibc-hwcaps/${level})
+  add_dependencies(gohome_core gohome_core_${id})  # whatever links the core finds its levels built
+endforeach()
 
 # ---- install: the core library, its headers and a CMake config (find_package(gohome_core),
 # target gohome::core), for a package that links the core without ROS. Under catkin the library
@@ -77,6 +124,10 @@ set_target_properties(gohome_core PROPERTIES EXPORT_NAME core)
 install(TARGETS gohome_core EXPORT gohome_coreTargets
   ARCHIVE DESTINATION ${GOHOME_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${GOHOME_INSTALL_LIBDIR})
+foreach(level ${GOHOME_HWCAPS_LEVELS})
+  string(REPLACE "-" "_" id ${level})
+  install(TARGETS gohome_core_${id} LIBRARY DESTINATION ${GOHOME_INSTALL_LIBDIR}/glibc-hwcaps/${level})
+endforeach()
 # The inference headers only: the scene generator (gohome/sim) is not part of the installed API.
 install(DIRECTORY include/gohome DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN sim EXCLUDE)
 install(EXPORT gohome_coreTargets NAMESPACE gohome:: DESTINATION ${GOHOME_INSTALL_CMAKEDIR})
@@ -158,13 +209,31 @@ if(GOHOME_BUILD_TESTS)
     # One ctest entry per executable; gtest XML for catkin_test_results.
     add_test(NAME ${name} COMMAND ${name} --gtest_output=xml:${CMAKE_BINARY_DIR}/test_results/gohome/gtest-${name}.xml)
   endforeach()
-  # The forced plain kernel path (kernels/gemm.hpp): the layers, the model and the golden
-  # predictions must hold on it too, whatever this CPU's best path is.
-  foreach(name test_layers test_model test_predictor)
-    add_test(NAME ${name}_generic_kernel COMMAND ${name}
-             --gtest_output=xml:${CMAKE_BINARY_DIR}/test_results/gohome/gtest-${name}_generic_kernel.xml)
-    set_tests_properties(${name}_generic_kernel PROPERTIES ENVIRONMENT GOHOME_KERNEL=generic)
+  # The forced plain path: the generic product kernel (kernels/gemm.hpp) in the baseline build of
+  # the core (glibc's loader kept off the glibc-hwcaps levels). The kernels, layers, model and the
+  # golden predictions must hold on it too, whatever this CPU's best path is; test_gemm checks
+  # that the loader took the build each entry asks for.
+  set(GOHOME_PLAIN_ENV GOHOME_KERNEL=generic)
+  if(GOHOME_HWCAPS_LEVELS)
+    list(APPEND GOHOME_PLAIN_ENV "GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX512F,-AVX2"
+         GOHOME_EXPECT_BUILD_LEVEL=x86-64)
+    target_compile_definitions(test_gemm PRIVATE GOHOME_HWCAPS_BUILT)
+  endif()
+  foreach(name test_gemm test_layers test_model test_predictor)
+    add_test(NAME ${name}_plain COMMAND ${name}
+             --gtest_output=xml:${CMAKE_BINARY_DIR}/test_results/gohome/gtest-${name}_plain.xml)
+    set_tests_properties(${name}_plain PROPERTIES ENVIRONMENT "${GOHOME_PLAIN_ENV}")
   endforeach()
+  # The x86-64-v3 (AVX2) build on a CPU that would load the x86-64-v4 one (on an AVX2 CPU the same
+  # as the default entries; test_gemm expects the best level up to the one asked for).
+  if("x86-64-v4" IN_LIST GOHOME_HWCAPS_LEVELS)
+    foreach(name test_gemm test_layers test_model test_predictor)
+      add_test(NAME ${name}_x86_64_v3 COMMAND ${name}
+               --gtest_output=xml:${CMAKE_BINARY_DIR}/test_results/gohome/gtest-${name}_x86_64_v3.xml)
+      set_tests_properties(${name}_x86_64_v3 PROPERTIES ENVIRONMENT
+                           "GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX512F;GOHOME_EXPECT_BUILD_LEVEL=x86-64-v3")
+    endforeach()
+  endif()
   # The tools refuse malformed numbers (cli.hpp) instead of reading them as 0.
   add_test(NAME tools_reject_bad_numbers COMMAND ${CMAKE_COMMAND}
            -DGENERATE=$<TARGET_FILE:gohome_generate> -DBENCH=$<TARGET_FILE:bench_pipeline>

@@ -295,8 +295,8 @@ void run(BenchArgs a) {
   for (int i = 0; i < *std::max_element(scene_threads.begin(), scene_threads.end()); ++i)
     pool.push_back(std::make_unique<Predictor>(std::vector<std::string>{a.weights_path}));
   if (!temp_file.empty()) std::filesystem::remove(temp_file);
-  std::printf("cpu: %s; product kernel: %s (GOHOME_KERNEL forces generic, avx2 or avx512)\n",
-              cpu_model().c_str(), kernels::isa_name(kernels::active_isa()));
+  std::printf("cpu: %s; core built for %s; product kernel: %s (GOHOME_KERNEL forces generic, avx2 or avx512)\n",
+              cpu_model().c_str(), kernels::build_level(), kernels::isa_name(kernels::active_isa()));
   std::printf("config: C=%d, top_k=%d, heatmap %dx%d @ %.2f m, max_lanes=%d, K=%d; reps=%d, 1 thread\n",
               cfg.channels, cfg.top_k, cfg.heatmap_rows, cfg.heatmap_cols, cfg.heatmap_resolution,
               cfg.max_lanes, cfg.num_modes, a.reps);

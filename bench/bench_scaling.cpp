@@ -212,8 +212,8 @@ void run(const ScalingArgs& a) {
   for (const auto& s : sweeps)
     if (s != "lanes" && s != "agents" && s != "topk" && s != "range")
       throw InputError("--sweeps: unknown sweep '" + s + "' (lanes, agents, topk, range)");
-  std::printf("product kernel: %s; reps=%d, 1 thread; start RSS %.1f MiB\n",
-              kernels::isa_name(kernels::active_isa()), a.reps, rss_mib());
+  std::printf("core built for %s; product kernel: %s; reps=%d, 1 thread; start RSS %.1f MiB\n",
+              kernels::build_level(), kernels::isa_name(kernels::active_isa()), a.reps, rss_mib());
   // First, in a fresh process: what one Predictor of the default config holds, with the
   // paper-size map set and every buffer sized by its predictions (scene and weights file
   // included, which are small beside the workspace).

@@ -434,8 +434,8 @@ def main(argv=None) -> int:
         torch.set_num_interop_threads(1)
 
     model_name, flags = cpu_description()
-    print(f"[compare] cpu: {model_name} [{' '.join(flags)}]; {os.cpu_count()} cores; C++ product kernel: "
-          f"{core.product_kernel()}; torch {torch.__version__}, onnxruntime {onnxruntime.__version__}, one thread each")
+    print(f"[compare] cpu: {model_name} [{' '.join(flags)}]; {os.cpu_count()} cores; C++ core built for "
+          f"{core.core_build_level()}, product kernel {core.product_kernel()}; torch {torch.__version__}, onnxruntime {onnxruntime.__version__}, one thread each")
     model = load_weights(str(args.weights)).eval()
     cfg = dict(model.cfg)
     predictor = core.Predictor([str(args.weights)], [])

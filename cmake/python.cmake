@@ -12,7 +12,18 @@ if(pybind11_FOUND AND GOHOME_PY_SOURCES)
   pybind11_add_module(_core ${GOHOME_PY_SOURCES})
   target_link_libraries(_core PRIVATE gohome_sim)  # synthetic scenes are bound too
   if(SKBUILD)
+    # The module finds the core beside it ($ORIGIN), and glibc's loader the core's best level
+    # under glibc-hwcaps/ there. DT_RPATH, not RUNPATH: a RUNPATH comes after LD_LIBRARY_PATH,
+    # where a sourced catkin workspace puts its own (other) build of libgohome_core.so.
+    set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN")
+    target_link_options(_core PRIVATE "LINKER:--disable-new-dtags")
     install(TARGETS _core LIBRARY DESTINATION gohome_training COMPONENT python)
+    install(TARGETS gohome_core LIBRARY DESTINATION gohome_training COMPONENT python)
+    foreach(level ${GOHOME_HWCAPS_LEVELS})
+      string(REPLACE "-" "_" id ${level})
+      install(TARGETS gohome_core_${id} LIBRARY DESTINATION gohome_training/glibc-hwcaps/${level}
+              COMPONENT python)
+    endforeach()
     install(DIRECTORY ${PROJECT_SOURCE_DIR}/training/configs/ DESTINATION gohome_training/configs
       COMPONENT python)
     install(FILES ${PROJECT_SOURCE_DIR}/models/gohome_interaction.safetensors

@@ -19,6 +19,7 @@ generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES gohome_core gohome_ros
+  CFG_EXTRAS gohome-extras.cmake   # the core's Eigen ABI, for packages that link it
   CATKIN_DEPENDS message_runtime roscpp nodelet pluginlib std_msgs geometry_msgs visualization_msgs
                  nav_msgs tf2 tf2_ros tf2_geometry_msgs diagnostic_updater diagnostic_msgs
 )

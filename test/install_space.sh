@@ -71,12 +71,28 @@ for name in ("gohome_training", "gohome_training._core", "gohome_training.datase
     print(f"[install] {name}: {f[len(prefix) + 1:]}")
 EOF
 
+# The core's glibc-hwcaps builds (CMakeLists.txt) are installed, and the loader takes the best one
+# this CPU runs, the x86-64-v3 one when kept off AVX-512, the baseline one when kept off AVX2 too.
+if [ "$("$root/test/hwcaps_level.sh")" != other ]; then
+  for level in x86-64-v3 x86-64-v4; do
+    [ -e "$prefix/lib/glibc-hwcaps/$level/libgohome_core.so" ] || fail "not installed: lib/glibc-hwcaps/$level/libgohome_core.so"
+  done
+fi
+for mask in "" "glibc.cpu.hwcaps=-AVX512F" "glibc.cpu.hwcaps=-AVX512F,-AVX2"; do
+  want="$(GLIBC_TUNABLES="$mask" "$root/test/hwcaps_level.sh")"
+  got="$(run env GLIBC_TUNABLES="$mask" python3 -c 'from gohome_training import _core; print(_core.core_build_level())')"
+  [ "$got" = "$want" ] || fail "GLIBC_TUNABLES='$mask': the install space loaded the $got build of the core, the loader's level is $want"
+  echo "[install] GLIBC_TUNABLES='$mask': the $got build of the core"
+done
+
 # A plain CMake consumer of the core (no ROS, no catkin).
 env -i HOME="$tmp" PATH="/usr/bin:/bin" cmake -S "$root/examples/core_consumer" -B "$tmp/consumer" \
   -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_BUILD_TYPE=Release > "$tmp/consumer.log" 2>&1 \
   && cmake --build "$tmp/consumer" >> "$tmp/consumer.log" 2>&1 \
   || { tail -30 "$tmp/consumer.log"; fail "examples/core_consumer does not build against the install"; }
-"$tmp/consumer/gohome_core_consumer" "$share/models/gohome_interaction.safetensors" \
+# (in an empty environment: the checkout's sourced workspace would put its own core on
+# LD_LIBRARY_PATH, ahead of the consumer's RUNPATH into the prefix)
+env -i HOME="$tmp" PATH="/usr/bin:/bin" "$tmp/consumer/gohome_core_consumer" "$share/models/gohome_interaction.safetensors" \
   || fail "examples/core_consumer does not predict"
 
 # The demo from the install space alone (installed tools make its scenario).

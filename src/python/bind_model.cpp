@@ -101,6 +101,9 @@ void bind_sampler(py::module_& m) {
     return out;
   });
 
+  m.def("core_build_level", [] { return std::string(kernels::build_level()); },
+        "The instruction-set level of the core build this process loaded (x86-64-v4, x86-64-v3, "
+        "x86-64: glibc-hwcaps picks the best one the CPU runs).");
   m.def("product_kernel", [] { return std::string(kernels::isa_name(kernels::active_isa())); },
         "The packed-product kernel this process runs (generic, avx2 or avx512; GOHOME_KERNEL forces one).");
 }

@@ -97,6 +97,37 @@ TEST(Gemm, DispatcherFollowsTheCpuOrTheEnvironment) {
   EXPECT_EQ(panel_width(), isa == Isa::Avx512 ? 16 : isa == Isa::Avx2Fma ? 8 : 4);
 }
 
+// The core build the loader chose (glibc-hwcaps, CMakeLists.txt): the best one this CPU runs, or,
+// where a ctest entry keeps the loader below a level (GLIBC_TUNABLES), the best one up to that
+// level (GOHOME_EXPECT_BUILD_LEVEL). The CPU's levels come from the compiler's runtime, not the core.
+TEST(Gemm, LoadedCoreBuildIsTheBestThisCpuRunsUpToTheRequestedLevel) {
+  const std::string level = build_level();
+  const char* requested = std::getenv("GOHOME_EXPECT_BUILD_LEVEL");
+  std::printf("core built for %s (GOHOME_EXPECT_BUILD_LEVEL=%s)\n", level.c_str(),
+              requested ? requested : "");
+#if defined(__x86_64__)
+  const std::string cap = requested && *requested ? requested : "x86-64-v4";
+  ASSERT_TRUE(cap == "x86-64-v4" || cap == "x86-64-v3" || cap == "x86-64") << cap;
+  const bool v4 = cap == "x86-64-v4" && __builtin_cpu_supports("x86-64-v4");
+  const bool v3 = cap != "x86-64" && __builtin_cpu_supports("x86-64-v3");
+#ifdef GOHOME_HWCAPS_BUILT
+  EXPECT_EQ(level, v4 ? "x86-64-v4" : v3 ? "x86-64-v3" : "x86-64");
+#else
+  // One build, with this test's own flags (baseline, or -march=native with GOHOME_NATIVE).
+  (void)v4, (void)v3;
+#if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
+  EXPECT_EQ(level, "x86-64-v4");
+#elif defined(__AVX2__) && defined(__FMA__)
+  EXPECT_EQ(level, "x86-64-v3");
+#else
+  EXPECT_EQ(level, "x86-64");
+#endif
+#endif
+#else
+  EXPECT_EQ(level, "other");
+#endif
+}
+
 TEST(Gemm, RefusesWeightsPackedForAnotherKernel) {
   const std::vector<float> w(12, 1.0f), a(4, 1.0f);
   std::vector<float> y(3);

@@ -16,6 +16,10 @@ Isa active_isa();
 const char* isa_name(Isa isa);
 // Floats per SIMD panel of the active kernel: 4 (generic), 8 (AVX2), 16 (AVX-512).
 int panel_width();
+// The instruction-set level this build of the core was compiled for: "x86-64-v4" (AVX-512),
+// "x86-64-v3" (AVX2, FMA), "x86-64" (baseline) or "other" (not x86-64). With glibc-hwcaps
+// (CMakeLists.txt) it says which of the installed builds the loader chose for this CPU.
+const char* build_level();
 
 // A weight matrix W (n, k) repacked once for y = a W^T: column panels of panel_width() outputs,
 // depth-major inside a panel, zero-padded, 64-byte aligned. The kernel reads it as is, so no

@@ -72,6 +72,18 @@ const char* isa_name(Isa isa) {
 
 int panel_width() { return width_of(active_isa()); }
 
+const char* build_level() {
+#if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
+  return "x86-64-v4";
+#elif defined(__AVX2__) && defined(__FMA__)
+  return "x86-64-v3";
+#elif defined(__x86_64__)
+  return "x86-64";
+#else
+  return "other";
+#endif
+}
+
 PackedMatrix::PackedMatrix(const float* w, int n, int k, std::ptrdiff_t ldw, int width)
     : rows_(n), depth_(k), width_(width > 0 ? width : panel_width()) {
   if (width_ != 4 && width_ != 8 && width_ != 16)

@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# Prints the level of the core's build that glibc's loader takes on this CPU (glibc-hwcaps,
+# CMakeLists.txt): x86-64-v4, x86-64-v3 or x86-64 (the baseline build), as the loader itself
+# reports its levels (ld.so --help, GLIBC_TUNABLES applied), not as the core says. Anything that
+# is not x86-64 Linux prints "other". Used by install_space.sh and pip_package.sh.
+set -euo pipefail
+ld=/lib64/ld-linux-x86-64.so.2
+if [ "$(uname -m)" != x86_64 ] || [ ! -x "$ld" ]; then echo other; exit 0; fi
+supported="$("$ld" --help | sed -n 's/^ *\(x86-64-v[34]\) (supported.*/\1/p')"
+for level in x86-64-v4 x86-64-v3; do
+  if grep -qx "$level" <<< "$supported"; then echo "$level"; exit 0; fi
+done
+echo x86-64
