@@ -54,22 +54,25 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
   set_source_files_properties(src/core/kernels/gemm_avx512.cpp PROPERTIES
                               COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mfma;-Wno-maybe-uninitialized")
 endif()
-add_library(gohome_core ${GOHOME_CORE_SOURCES} ${GOHOME_KERNEL_SOURCES})
-target_include_directories(gohome_core PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(gohome_core PUBLIC Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json)
-target_compile_options(gohome_core PRIVATE -Wall -Wextra)
+# One definition of a core library target: the core below and its glibc-hwcaps builds (after it)
+# differ only in the library type, -march and where the file goes.
+# Eigen's alignment follows the widest vector the compiler targets (16 bytes baseline, 32 AVX,
+# 64 AVX-512): heap blocks (plain malloc at 16, a malloc with an offset above it) and the layout of
+# fixed-size members. The glibc-hwcaps builds and whatever links the core (a baseline build) pass
+# Eigen objects to each other and free each other's blocks, so every one of them holds the same
+# values, GOHOME_EIGEN_ABI (cmake/gohome-extras.cmake): heap blocks at 64 bytes, fixed-size at 16.
+function(gohome_core_library name)
+  add_library(${name} ${ARGN} ${GOHOME_CORE_SOURCES} ${GOHOME_KERNEL_SOURCES})
+  target_include_directories(${name} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+  target_link_libraries(${name} PUBLIC Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json)
+  target_compile_options(${name} PRIVATE -Wall -Wextra)
+  target_compile_definitions(${name} PUBLIC $<$<CONFIG:Release>:EIGEN_NO_DEBUG> ${GOHOME_EIGEN_ABI})
+endfunction()
+gohome_core_library(gohome_core)
 if(GOHOME_NATIVE)
   target_compile_options(gohome_core PUBLIC -march=native)
 endif()
-target_compile_definitions(gohome_core PUBLIC $<$<CONFIG:Release>:EIGEN_NO_DEBUG>)
-# Eigen's alignment follows the widest vector the compiler targets (16 bytes baseline, 32 AVX,
-# 64 AVX-512): heap blocks (plain malloc at 16, a malloc with an offset above it) and the layout of
-# fixed-size members. The glibc-hwcaps builds below and whatever links the core (a baseline
-# build) pass Eigen objects to each other and free each other's blocks, so every one of them
-# holds the same values: heap blocks at 64 bytes, fixed-size members at 16.
-# (cmake/gohome-extras.cmake, included at the top, declares them for this package.)
-target_compile_definitions(gohome_core PUBLIC ${GOHOME_EIGEN_ABI})
 
 # ---- the core again for newer x86-64 levels (glibc-hwcaps) ---------------------------------
 # The product kernels pick AVX-512 / AVX2 / plain at run time, but the rest of the core (Eigen's
@@ -95,11 +98,8 @@ else()
 endif()
 foreach(level ${GOHOME_HWCAPS_LEVELS})
   string(REPLACE "-" "_" id ${level})
-  add_library(gohome_core_${id} SHARED ${GOHOME_CORE_SOURCES} ${GOHOME_KERNEL_SOURCES})
-  target_include_directories(gohome_core_${id} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
-  target_link_libraries(gohome_core_${id} PUBLIC Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json)
-  target_compile_options(gohome_core_${id} PRIVATE -Wall -Wextra -march=${level})
-  target_compile_definitions(gohome_core_${id} PUBLIC $<$<CONFIG:Release>:EIGEN_NO_DEBUG> ${GOHOME_EIGEN_ABI})
+  gohome_core_library(gohome_core_${id} SHARED)
+  target_compile_options(gohome_core_${id} PRIVATE -march=${level})
   set_target_properties(gohome_core_${id} PROPERTIES OUTPUT_NAME gohome_core
                         LIBRARY_OUTPUT_DIRECTORY ${GOHOME_LIB_OUTPUT_DIR}/glibc-hwcaps/${level})
   add_dependencies(gohome_core gohome_core_${id})  # whatever links the core finds its levels built
