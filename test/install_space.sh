@@ -78,12 +78,12 @@ if [ "$("$root/test/hwcaps_level.sh")" != other ]; then
     [ -e "$prefix/lib/glibc-hwcaps/$level/libgohome_core.so" ] || fail "not installed: lib/glibc-hwcaps/$level/libgohome_core.so"
   done
 fi
-for mask in "" "glibc.cpu.hwcaps=-AVX512F" "glibc.cpu.hwcaps=-AVX512F,-AVX2"; do
+while IFS= read -r mask <&3; do
   want="$(GLIBC_TUNABLES="$mask" "$root/test/hwcaps_level.sh")"
   got="$(run env GLIBC_TUNABLES="$mask" python3 -c 'from gohome_training import _core; print(_core.core_build_level())')"
   [ "$got" = "$want" ] || fail "GLIBC_TUNABLES='$mask': the install space loaded the $got build of the core, the loader's level is $want"
   echo "[install] GLIBC_TUNABLES='$mask': the $got build of the core"
-done
+done 3< <("$root/test/hwcaps_level.sh" --masks)
 
 # A plain CMake consumer of the core (no ROS, no catkin).
 env -i HOME="$tmp" PATH="/usr/bin:/bin" cmake -S "$root/examples/core_consumer" -B "$tmp/consumer" \

@@ -47,7 +47,7 @@ assert (resources.config_dir() / "default.yaml").is_file()
 EOF
 # The wheel carries the core's glibc-hwcaps builds: the loader takes the best one this CPU runs,
 # the x86-64-v3 one when kept off AVX-512, the baseline one when kept off AVX2 as well.
-for mask in "" "glibc.cpu.hwcaps=-AVX512F" "glibc.cpu.hwcaps=-AVX512F,-AVX2"; do
+while IFS= read -r mask <&3; do
   want="$(GLIBC_TUNABLES="$mask" "$root/test/hwcaps_level.sh")"
   # (and the file is the wheel's, whatever LD_LIBRARY_PATH holds: a sourced workspace has its own)
   got="$(GLIBC_TUNABLES="$mask" "$py" - "$site" <<'EOF'
@@ -60,7 +60,7 @@ EOF
 )" || fail "GLIBC_TUNABLES='$mask': the package's core did not load from the package"
   [ "${got%% *}" = "$want" ] || fail "GLIBC_TUNABLES='$mask': the package loaded the ${got%% *} build of the core, the loader's level is $want"
   echo "[pip] GLIBC_TUNABLES='$mask': the ${got%% *} build of the core, ${got#* }"
-done
+done 3< <("$root/test/hwcaps_level.sh" --masks)
 
 for cli in gohome-train gohome-predict gohome-eval gohome-export gohome-cache; do
   "$tmp/venv/bin/$cli" --help > "$tmp/$cli.help" 2>&1 || { cat "$tmp/$cli.help"; fail "$cli --help"; }
