@@ -56,11 +56,17 @@ RowVectorXf vector_param(const TensorMap& t, const std::string& name, int size);
 struct Linear {
   RowMatrixXf weight;  // (out, in)
   RowVectorXf bias;    // (out); empty for a layer without bias
+  // weight packed by pack() (load() calls it); a layer assembled by hand and not packed, or of
+  // one output, takes the plain Eigen product.
+  PackedMatrix packed;
   static Linear load(const TensorMap& t, const std::string& prefix, int out, int in,
                      bool with_bias = true);
+  void pack();  // for out > 1: one output is a matrix-vector product, which Eigen does unpadded
   int in() const { return static_cast<int>(weight.cols()); }
   int out() const { return static_cast<int>(weight.rows()); }
-  void apply(ConstMat x, OutMat y) const;  // y (x.rows(), out)
+  bool is_packed() const { return packed.rows() == weight.rows() && packed.depth() == weight.cols(); }
+  // y (x.rows(), out); relu clamps the result at 0 in the same pass.
+  void apply(ConstMat x, OutMat y, bool relu = false) const;
 };
 
 // LayerNorm over the columns of each row (biased variance, as torch), in place.

@@ -112,14 +112,24 @@ Linear Linear::load(const TensorMap& t, const std::string& prefix, int out, int 
   Linear l;
   l.weight = matrix_param(t, prefix + ".weight", out, in);
   if (with_bias) l.bias = vector_param(t, prefix + ".bias", out);
+  l.pack();
   return l;
 }
 
-void Linear::apply(ConstMat x, OutMat y) const {
+void Linear::pack() {
+  if (out() > 1) packed = PackedMatrix(weight);
+}
+
+void Linear::apply(ConstMat x, OutMat y, bool relu_after) const {
+  if (is_packed()) {
+    gemm_packed(x, packed, bias.size() > 0 ? bias.data() : nullptr, y, false, relu_after);
+    return;
+  }
   if (bias.size() > 0)
     linear_nt(x, weight, bias, y);
   else
     matmul_nt(x, weight, y);
+  if (relu_after) relu(y);
 }
 
 // ---- LayerNorm -------------------------------------------------------------------------------

@@ -42,9 +42,8 @@ struct Model::Impl {
   bool lane_frame = false;  // lane_frame "lane": pose embedding and join after the lane encoder
   std::array<nn::Linear, 2> lane_pose;
   nn::Linear lane_join;
-  // Packed once for the product kernel (layers.hpp, PackedMatrix).
+  // Packed once for the product kernel (layers.hpp, PackedMatrix); each Linear packs its own.
   nn::PackedMatrix ego_lanes_packed;  // ego2lanes.weight[:, :C]
-  nn::PackedMatrix raster_long_packed, raster_lat_packed, image_proj_packed, cell_hidden_packed;
   HeatmapGeometry geometry;
 };
 
@@ -167,10 +166,6 @@ Model::Model(const WeightsFile& file) : cfg_(file.config()) {
   impl->traj_mlp[1] = nn::Linear::load(t, "traj_mlp.1", cfg_.mlp_hidden, cfg_.mlp_hidden);
   impl->traj_mlp[2] = nn::Linear::load(t, "traj_mlp.2", 2 * cfg_.future_steps, cfg_.mlp_hidden);
   impl->ego_lanes_packed = nn::PackedMatrix(impl->ego2lanes.weight.leftCols(C));
-  impl->raster_long_packed = nn::PackedMatrix(impl->raster_long.weight);
-  impl->raster_lat_packed = nn::PackedMatrix(impl->raster_lat.weight);
-  impl->image_proj_packed = nn::PackedMatrix(impl->image_proj.weight);
-  impl->cell_hidden_packed = nn::PackedMatrix(impl->cell_hidden.weight);
   impl->geometry = HeatmapGeometry::from_config(cfg_);
   impl_ = std::move(impl);
 }
@@ -264,10 +259,8 @@ void Model::rank(const Features& f, Workspace& ws, const RowMatrixXf* piece_enco
       m.lane_enc.apply(f.lane_local.topRows(L), cfg_.lane_points, s.lanes, join_in.leftCols(C));
     }
     auto pose_h = s.lane_pose_h.topRows(L);
-    m.lane_pose[0].apply(f.lane_points.topRows(L), pose_h);
-    nn::relu(pose_h);
-    m.lane_pose[1].apply(pose_h, join_in.rightCols(C));
-    nn::relu(join_in.rightCols(C));
+    m.lane_pose[0].apply(f.lane_points.topRows(L), pose_h, /*relu=*/true);
+    m.lane_pose[1].apply(pose_h, join_in.rightCols(C), /*relu=*/true);
     m.lane_join.apply(join_in, lane_enc);
   } else {
     m.lane_enc.apply(f.lane_points.topRows(L), cfg_.lane_points, s.lanes, lane_enc);
@@ -339,8 +332,8 @@ void raster_features(const RowMatrixXf& rlong, const RowMatrixXf& rlat, int k, i
 // Step 11: the image connection. The mean R_features of each pixel and its cell count go through
 // image_proj and ReLU (I2), which is gathered back to columns [Rc, 2Rc) of each cell's row of
 // cell_in. s.image keeps the pixels' cell counts and touched list for step 13.
-void image_connection(const int32_t* pixel, int n, int image_pixels, int Rc, const nn::PackedMatrix& proj,
-                      const float* proj_bias, const RowMatrixXf& cell_feats, Workspace::Scratch& s) {
+void image_connection(const int32_t* pixel, int n, int image_pixels, int Rc, const nn::Linear& proj,
+                      const RowMatrixXf& cell_feats, Workspace::Scratch& s) {
   using ConstRcVec = Eigen::Map<const Eigen::RowVectorXf>;
   s.image.reset(image_pixels, Rc);
   s.image.scatter_add(pixel, cell_feats.data(), n, Rc);
@@ -353,7 +346,7 @@ void image_connection(const int32_t* pixel, int n, int image_pixels, int Rc, con
   }
   // I2 replaces the means in the image's storage (slot-major rows of Rc).
   Eigen::Map<RowMatrixXf> image_rows(s.image.slot_data(0), T, Rc);
-  nn::gemm_packed(s.pixel_in.topRows(T), proj, proj_bias, image_rows, false, /*relu=*/true);
+  proj.apply(s.pixel_in.topRows(T), image_rows, /*relu=*/true);
   s.image.gather(pixel, n, s.cell_in.data() + Rc, static_cast<int>(s.cell_in.cols()));
 }
 
@@ -392,8 +385,8 @@ void Model::heatmap(const RasterCells& cells, Workspace& ws) const {
   for (int i = 0; i < k; ++i) top_enc.row(i) = ws.graph2.row(ws.top_lanes[i]);
   auto rlong = s.raster_long.topRows(k);
   auto rlat = s.raster_lat.topRows(k);
-  nn::gemm_packed(top_enc, m.raster_long_packed, m.raster_long.bias.data(), rlong);
-  nn::gemm_packed(top_enc, m.raster_lat_packed, m.raster_lat.bias.data(), rlat);
+  m.raster_long.apply(top_enc, rlong);
+  m.raster_lat.apply(top_enc, rlat);
   if (Rc == 8)
     raster_features<8>(s.raster_long, s.raster_lat, k, h, w, Rc, ws.cell_feats, s.cell_in);
   else
@@ -401,15 +394,13 @@ void Model::heatmap(const RasterCells& cells, Workspace& ws) const {
 
   // 11. image connection
   const int32_t* pixel = cells.pixel.data();
-  image_connection(pixel, n, m.geometry.rows * m.geometry.cols, Rc, m.image_proj_packed,
-                   m.image_proj.bias.data(), ws.cell_feats, s);
+  image_connection(pixel, n, m.geometry.rows * m.geometry.cols, Rc, m.image_proj, ws.cell_feats, s);
 
   // 12. cell head on [Rf, I2 at the cell's pixel, cell_geom]
   auto cell_in = s.cell_in.topRows(n);
   cell_in.rightCols(kCellGeomDim) = cells.geom.topRows(n);
   auto hidden = s.cell_hidden.topRows(n);
-  nn::gemm_packed(cell_in, m.cell_hidden_packed, m.cell_hidden.bias.data(), hidden, false,
-                  /*relu=*/true);
+  m.cell_hidden.apply(cell_in, hidden, /*relu=*/true);
   auto prob = ws.cell_prob.topRows(n);
   m.cell_out.apply(hidden, prob);
   nn::sigmoid(prob);

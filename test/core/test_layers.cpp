@@ -1,9 +1,11 @@
 // Layers against scalar reference code written from the equations of docs/architecture.md.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "gohome/errors.hpp"
@@ -118,15 +120,32 @@ TEST(Layers, MatmulNtLargeChunkedAndAccumulate) {
   EXPECT_LT(worst, 1e-3);
 }
 
+// Both paths: the hand-assembled layer (Eigen's product) and the packed one (the product kernel,
+// as load() builds it), with and without bias and ReLU; a single output stays unpacked.
 TEST(Layers, LinearMatchesScalarLoops) {
   std::mt19937 rng(2);
-  Linear l = random_linear(7, 5, rng);
-  RowMatrixXf x = random_matrix(9, 5, rng), y(9, 7);
-  l.apply(x, y);
-  for (int i = 0; i < 9; ++i) {
-    std::vector<double> xi(x.row(i).data(), x.row(i).data() + 5);
-    auto ref = ref_linear(xi, l.weight, &l.bias);
-    for (int o = 0; o < 7; ++o) EXPECT_NEAR(y(i, o), ref[o], 1e-5);
+  for (const auto& [out, in, rows] : {std::array<int, 3>{7, 5, 9}, {37, 19, 23}, {64, 128, 118}, {1, 32, 40}}) {
+    for (bool bias : {true, false}) {
+      Linear hand = random_linear(out, in, rng, bias);
+      Linear packed = hand;
+      packed.pack();
+      ASSERT_EQ(packed.is_packed(), out > 1);
+      ASSERT_FALSE(hand.is_packed());
+      RowMatrixXf x = random_matrix(rows, in, rng);
+      for (bool relu : {false, true}) {
+        for (const Linear* l : {&hand, &packed}) {
+          SCOPED_TRACE(std::string(l == &hand ? "hand-assembled" : "packed") + " " + std::to_string(out) + "x" +
+                       std::to_string(in) + (bias ? " bias" : "") + (relu ? " relu" : ""));
+          RowMatrixXf y = RowMatrixXf::Constant(rows, out, 7.0f);  // every value must be written
+          l->apply(x, y, relu);
+          for (int i = 0; i < rows; ++i) {
+            std::vector<double> xi(x.row(i).data(), x.row(i).data() + in);
+            auto ref = ref_linear(xi, l->weight, bias ? &l->bias : nullptr);
+            for (int o = 0; o < out; ++o) EXPECT_NEAR(y(i, o), relu ? std::max(0.0, ref[o]) : ref[o], 1e-5);
+          }
+        }
+      }
+    }
   }
 }
 
