@@ -39,9 +39,10 @@ max_lane_distance: 10.0
 parked_speed: 0.5
 # A target with fewer valid states than this in the model's history window (now, now - dt, ...)
 # gets the physics fallback: a track that has just appeared. The bundled model learnt from full
-# histories: on validation windows cut to 6 states it did worse than the fallback, with 7 better
-# (bench/short_history.py, docs/architecture.md). 1 = off; at most the model's hist_steps (10).
-min_history: 7
+# histories: on validation windows cut to 7 states it did worse than the fallback at two of three
+# locations, with 8 better at all (bench/short_history.py, docs/architecture.md). 1 = off; at
+# most the model's hist_steps (10).
+min_history: 8
 
 # Repeated warnings of one cause (one object, one frame, ...) are logged at most every this many s.
 warn_throttle: 10.0

@@ -6,8 +6,10 @@
        sampler_mean_shift_steps)
 
 Per model: the lowest INTERACTION minFDE6 among the (top_k, radius, steps) rows with MR6 <= 4 %
-(the project's target), or among all rows when none reaches it. With several models, the
-default is the one whose choice is better by the same rule.
+(the project's target), or among all rows when none reaches it. Rows level to the millimetre go
+to the cheaper setting (fewer top lanes, then fewer mean-shift steps: on 4000 windows a
+millimetre or one missed window is noise, and each top lane costs a raster), then the lower MR6.
+With several models, the default is the one whose choice is better by the same rule.
 """
 from __future__ import annotations
 
@@ -19,7 +21,8 @@ MAX_MR = 0.04
 
 def choose(rows):
     ok = [r for r in rows if r["interaction"]["MR"] <= MAX_MR] or rows
-    return min(ok, key=lambda r: (round(r["interaction"]["minFDE"], 3), r["interaction"]["MR"]))
+    return min(ok, key=lambda r: (round(r["interaction"]["minFDE"], 3), r["top_k"], r["mean_shift_steps"],
+                                  r["interaction"]["MR"]))
 
 
 def rank(row):

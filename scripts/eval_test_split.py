@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from make_results import ROOT, interaction_results, location_table, make_backends  # noqa: E402
+from make_results import PREVIOUS_MODELS, ROOT, interaction_results, location_table, make_backends  # noqa: E402
 
 from gohome_training.datasets.samples import WindowSpec  # noqa: E402
 from gohome_training.datasets.splits import data_root, interaction_files  # noqa: E402
@@ -25,7 +25,8 @@ from gohome_training.predict import CppBackend  # noqa: E402
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--models", nargs="+", type=Path, default=[ROOT / "models" / "gohome_interaction.safetensors"])
-    ap.add_argument("--previous", type=Path, default=ROOT / "models" / "previous" / "gohome_interaction_ep0.safetensors")
+    ap.add_argument("--previous", nargs="*", type=Path, default=PREVIOUS_MODELS,
+                    help="the models the bundled one replaced (each skipped when absent)")
     ap.add_argument("--stride", type=int, default=10, help="steps between windows (10: one every 1 s)")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "test_split.md")
     args = ap.parse_args()

@@ -1,14 +1,14 @@
 #!/usr/bin/env python3
 """Regenerates docs/results.md (and its figures in docs/img/): the bundled model per INTERACTION
 location on the whole-file validation split of gohome_training.datasets.splits (never seen in
-training), next to the previous model, constant velocity and lane following; the old EP0 rows
+training), next to the previous models, constant velocity and lane following; the old EP0 rows
 (with the torch backend too), CommonRoad, Argoverse 2 zero-shot, where the error comes from
 (training files against validation files) and the learning curve.
 
     source scripts/env.sh
     python scripts/make_results.py [--models models/gohome_interaction.safetensors ...]
-        [--previous models/previous/gohome_interaction_ep0.safetensors]
-        [--runs models/runs/interaction10] [--stride 50] [--windows 1500] [--out docs/results.md]
+        [--previous models/previous/gohome_interaction10_target.safetensors ...]
+        [--runs models/runs/interaction10_laneframe] [--stride 50] [--windows 1500] [--out docs/results.md]
 """
 from __future__ import annotations
 
@@ -30,6 +30,9 @@ from gohome_training.metrics.displacement import MISS_THRESHOLD_M as MISS_THRESH
 from gohome_training.predict import BaselineBackend, CppBackend, TorchBackend
 
 ROOT = Path(__file__).resolve().parents[1]
+# The models the bundled one replaced, newest first: rows beside it in the tables.
+PREVIOUS_MODELS = [ROOT / "models" / "previous" / n for n in
+                   ("gohome_interaction10_target.safetensors", "gohome_interaction_ep0.safetensors")]
 
 
 def predict_all(backend, scenarios, spec: WindowSpec, classes) -> Dict:
@@ -326,9 +329,10 @@ def location_table(by_backend: Dict[str, Dict[str, tuple]], locations: Sequence[
 def parse_args():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--models", nargs="+", type=Path, default=[ROOT / "models" / "gohome_interaction.safetensors"])
-    ap.add_argument("--previous", type=Path, default=ROOT / "models" / "previous" / "gohome_interaction_ep0.safetensors",
-                    help="the model the bundled one replaced, for comparison (skipped when absent)")
-    ap.add_argument("--runs", nargs="*", type=Path, default=[ROOT / "models" / "runs" / "interaction10"],
+    ap.add_argument("--previous", nargs="*", type=Path, default=PREVIOUS_MODELS,
+                    help="the models the bundled one replaced, newest first, for comparison (each skipped "
+                         "when absent)")
+    ap.add_argument("--runs", nargs="*", type=Path, default=[ROOT / "models" / "runs" / "interaction10_laneframe"],
                     help="training run dirs (with metrics.jsonl) for the learning curve")
     ap.add_argument("--stride", type=int, default=50,
                     help="steps between the validation windows of the location table (50: one every 5 s)")
@@ -351,8 +355,9 @@ def make_backends(args, future: int) -> List[tuple]:
     backends = [(f"GOHOME `{m.name}`", lambda m=m: CppBackend([m], [])) for m in args.models]
     if len(args.models) > 1:
         backends.append((f"ensemble of {len(args.models)}", lambda: CppBackend(args.models, [1.0] * len(args.models))))
-    if args.previous and args.previous.exists():
-        backends.append((f"previous model `{args.previous.name}`", lambda: CppBackend([args.previous], [])))
+    for prev in args.previous:
+        if prev.exists():
+            backends.append((f"previous model `{prev.name}`", lambda prev=prev: CppBackend([prev], [])))
     backends += [("constant velocity", lambda: BaselineBackend("cv", future)),
                  ("lane following", lambda: BaselineBackend("lane", future))]
     return backends
@@ -557,8 +562,10 @@ def main() -> int:
                  "training windows, and on the validation windows) and validation minFDE6 (2000 "
                  "validation windows evenly spaced over the validation files, all datasets, at the "
                  "training default settings: top_k 20, radius 1.8 m, no mean-shift steps) against the "
-                 "training windows seen; the runs (" + ", ".join(r.name for r in args.runs) + ") are "
-                 "the stages of the training, each drawn from where the one before it ended.", "",
+                 "training windows seen; " + (
+                     f"the run {args.runs[0].name}." if len(args.runs) == 1 else
+                     "the runs (" + ", ".join(r.name for r in args.runs) + ") are the stages of the "
+                     "training, each drawn from where the one before it ended."), "",
                  "![learning curve](img/training_curves.png)", ""]
     if heat:
         text += ["## Heatmap examples (validation)", "",

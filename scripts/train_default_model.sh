@@ -1,16 +1,15 @@
 #!/usr/bin/env bash
-# Trains the bundled default model in two stages, training/configs/interaction10.yaml (all 10
-# INTERACTION locations plus the CommonRoad and ScenarioNet training files, 48 epochs) and then
-# interaction10_balanced.yaml (6 epochs from its end, the heatmap loss summed per sample), and
-# once both are complete chooses the sampler settings on validation and regenerates
-# docs/tuning.md and docs/results.md.
+# Trains the bundled default model, training/configs/interaction10_laneframe.yaml (all 10
+# INTERACTION locations plus the CommonRoad and ScenarioNet training files, 48 epochs, lanes
+# encoded in their own frame, the heatmap loss summed per sample), and once it is complete
+# chooses the sampler settings on validation and regenerates docs/tuning.md and docs/results.md.
 #
 #   scripts/train_default_model.sh [--budget 150m] [OUT_DIR]
 #
-# OUT_DIR (default: models/runs, in the repository) gets interaction10/ and
-# interaction10_balanced/, whose checkpoint_last.pt (weights, Adam state, position in the run;
-# about 5 MB, overwritten in place) and metrics.jsonl are all a resume needs: commit them, and the
-# same command goes on from there on any machine. Epoch checkpoints and TensorBoard logs beside
+# OUT_DIR (default: models/runs, in the repository) gets interaction10_laneframe/, whose
+# checkpoint_last.pt (weights, Adam state, position in the run; about 5 MB, overwritten in place)
+# and metrics.jsonl are all a resume needs: commit them, and the same command goes on from there
+# on any machine. Epoch checkpoints and TensorBoard logs beside
 # them are not tracked.
 # --budget (minutes, or with a unit: 150m, 2h): wall-clock time for this call. Training stops
 # cleanly when it is spent (checkpoint written) and the script exits with status 75; run it again
@@ -24,7 +23,7 @@
 # this script (training/tests/test_recipe_smoke.py).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-usage() { sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "$0"; }  # the header
 budget=""
 out=""
 while [ $# -gt 0 ]; do
@@ -58,11 +57,9 @@ cache="${GOHOME_CACHE_DIR:-$HOME/.cache/gohome/features}"
 export GOHOME_CACHE_DIR="$cache"  # tune_sampler.py and make_results.py read the same cache
 procs="${GOHOME_TRAIN_PROCS:-2}"
 device="${GOHOME_TRAIN_DEVICE:-cpu}"
-run_dir="$out/interaction10"
-stage2_dir="$out/interaction10_balanced"
+run_dir="$out/interaction10_laneframe"
 common=("samples.cache_dir=$cache" "train.device=$device" train.progress=false resume=auto)
-config=(--config configs/interaction10.yaml "${common[@]}")
-config2=(--config configs/interaction10_balanced.yaml "${common[@]}" "init_from=$run_dir/checkpoint_last.pt")
+config=(--config configs/interaction10_laneframe.yaml "${common[@]}")
 tune_args=()
 results_args=()
 dest="$root"   # where models/ and docs/ are written
@@ -71,7 +68,6 @@ if [ "${GOHOME_RECIPE_SMOKE:-0}" = 1 ]; then
          eval.windows=16 eval.max_samples=16 'data=splits:train,locations=DR_USA_Roundabout_EP'
          'val_data=splits:val,locations=DR_USA_Roundabout_EP')
   config+=("${smoke[@]}")
-  config2+=("${smoke[@]}")
   tune_args=(--data splits:val,locations=DR_USA_Roundabout_EP --windows 24 --top-k 12 16 --radius 1.4 1.8 --mean-shift-steps 0 3)
   results_args=(--windows 24 --stride 300 --locations DR_USA_Roundabout_EP --no-torch)
   dest="$out/install"
@@ -89,10 +85,10 @@ if [ "$device" != cpu ] || [ "$procs" = 1 ]; then
 else
   train=(torchrun --standalone --nproc_per_node "$procs" -m gohome_training.train)
 fi
-# train_stage DIR CONFIG...: trains one stage into DIR within what is left of the budget; exits
-# 75 when the budget is spent first. Whether the stage is complete is read from its summary.json
+# train_stage DIR CONFIG...: trains one run into DIR within what is left of the budget; exits
+# 75 when the budget is spent first. Whether the run is complete is read from its summary.json
 # (torchrun reports a rank's exit status 75, budget spent, as 1), removed first so that a crash
-# cannot pass for a finished run. A complete stage is re-entered at no cost.
+# cannot pass for a finished run. A complete run is re-entered at no cost.
 train_stage() {
   local dir="$1"; shift
   local left budget_arg=() rc=0 complete
@@ -113,11 +109,10 @@ train_stage() {
   fi
 }
 train_stage "$run_dir" "${config[@]}"
-train_stage "$stage2_dir" "${config2[@]}"
 
-# Both stages are complete: sampler settings on validation, the default model, its docs.
+# The run is complete: sampler settings on validation, the default model, its docs.
 untuned="$out/interaction10_untuned.safetensors"
-gohome-export --checkpoint "$stage2_dir/checkpoint_last.pt" --out "$untuned"
+gohome-export --checkpoint "$run_dir/checkpoint_last.pt" --out "$untuned"
 python "$root/scripts/tune_sampler.py" --models "$untuned" --miss 2.0 1.4 1.8 2.2 2.6 \
   "${tune_args[@]}" --out "$out/tuning.md" --json "$out/tuning.json" > "$out/tune.log" 2>&1
 # The lowest validation minFDE6 among the settings with MR6 <= 4 % (the project's target; all
@@ -126,7 +121,7 @@ choice="$(python "$root/scripts/choose_settings.py" "$out/tuning.json")"
 read -r _ TOP_K RADIUS STEPS <<< "$choice"
 echo "default model: top_k=$TOP_K sampler_radius=$RADIUS sampler_mean_shift_steps=$STEPS"
 default_model="$dest/models/gohome_interaction.safetensors"
-gohome-export --checkpoint "$stage2_dir/checkpoint_last.pt" \
+gohome-export --checkpoint "$run_dir/checkpoint_last.pt" \
   --set "top_k=$TOP_K" "sampler_radius=$RADIUS" "sampler_mean_shift_steps=$STEPS" --out "$default_model"
 {
   echo "# Sampler settings on the validation split"
@@ -136,5 +131,5 @@ gohome-export --checkpoint "$stage2_dir/checkpoint_last.pt" \
   echo
   sed "s/^# Sampler settings on the validation split/## The grid/" "$out/tuning.md"
 } > "$dest/docs/tuning.md"
-python "$root/scripts/make_results.py" --models "$default_model" --runs "$run_dir" "$stage2_dir" \
+python "$root/scripts/make_results.py" --models "$default_model" --runs "$run_dir" \
   --out "$dest/docs/results.md" "${results_args[@]}"

@@ -44,10 +44,10 @@ struct PredictOptions {
   double parked_speed = 0.5;
   // A target with fewer valid states than this at t_now, t_now - dt, ... (the model's
   // hist_steps times) uses the fallback: a track that has just appeared. The network learned
-  // from full histories; on validation windows cut to 6 states the bundled model did worse than
-  // the physics fallback, with 7 better (bench/short_history.py, docs/architecture.md,
-  // "Fallback"). 1 turns the rule off; more than the model's hist_steps is an error.
-  int min_history = 7;
+  // from full histories; on validation windows cut to 7 states the bundled model did worse than
+  // the physics fallback at two of three locations, with 8 better at all (bench/short_history.py,
+  // docs/architecture.md, "Fallback"). 1 turns the rule off; more than hist_steps is an error.
+  int min_history = 8;
 
   // Throws InputError naming the first bad option (negative or NaN: a NaN would silently turn
   // its rule off). Predictor::predict calls it; hosts call it once at start-up too.

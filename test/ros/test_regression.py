@@ -55,17 +55,17 @@ MEAN_MIN_FDE = 3.0   # measured 0.93 m
 FIRST_POINT = 1.0    # measured 0.25 m; m between the first predicted point and the truth at t_now + dt
 # Bounds of the bundled model (minADE/minFDE over its K = 6 modes) on this synthetic scene; they
 # hold whatever the golden file says. The synthetic traffic keeps its speed through intersections
-# and never yields, which real drivers do: the bundled 10-location model (the second stage,
-# models/runs/interaction10_balanced, 2026-12-22; sha256 in the golden file) expects the braking
-# it learnt from INTERACTION and measures minADE 1.114 m, minFDE 2.343 m over 308 predictions
-# (lockstep: the same), worse here than the first stage's end (0.973 / 1.957 m), its epoch-6
-# snapshot (0.566 / 0.926 m) and the physics fallback (0.48 / 0.93 m), while on real validation
-# traffic it is the best of them (docs/results.md: 0.699 m minFDE6 pooled, against 0.765 and
-# 1.190 m). The bounds, about 1.35 x those values, stay far under what a wrong frame or a stale
+# and never yields, which real drivers do. The bundled lane-frame 10-location model
+# (models/runs/interaction10_laneframe, 2026-12-25; sha256 in the golden file) measures minADE
+# 0.793 m, minFDE 1.226 m over 308 predictions (lockstep: the same), still worse here than the
+# physics fallback (0.48 / 0.93 m) but better than the target-frame model bundled before it
+# (1.114 / 2.343 m), which expected more of the braking it learnt from INTERACTION; on real
+# validation traffic it is the best of them (docs/results.md: 0.629 m minFDE6 pooled, against
+# 0.699 m). The bounds, about 1.4 x those values, stay far under what a wrong frame or a stale
 # history gives (tens of metres). A new model that is worse fails here: review it, then move the
 # bounds with the new measurement (scripts/record_golden.sh prints it).
-NETWORK_MEAN_MIN_ADE = 1.50
-NETWORK_MEAN_MIN_FDE = 3.15
+NETWORK_MEAN_MIN_ADE = 1.10
+NETWORK_MEAN_MIN_FDE = 1.70
 # Golden comparison: the C++ core is deterministic and every history is fixed by lockstep.
 GOLDEN_TOL_M = 1e-3
 GOLDEN_TOL_P = 1e-5

@@ -31,6 +31,17 @@ def test_lowest_fde_within_the_miss_rate_target(tmp_path, capsys):
     assert rc == 0 and out == ["0", "12", "1.2", "3"]
 
 
+def test_rows_level_to_the_millimetre_go_to_the_cheaper_setting(tmp_path, capsys):
+    # 0.6233 and 0.6231 m are level at 3 decimals: fewer top lanes wins over one missed window
+    # fewer, and at equal top_k fewer mean-shift steps; a lower minFDE still beats both.
+    rows = [row(24, 1.0, 0.6233, 0.0500, steps=3), row(16, 1.0, 0.6231, 0.0503, steps=3),
+            row(16, 1.0, 0.6229, 0.0510, steps=4)]
+    rc, out = run(tmp_path, capsys, rows)
+    assert rc == 0 and out == ["0", "16", "1.0", "3"]
+    rc, out = run(tmp_path, capsys, rows + [row(24, 1.0, 0.6224, 0.0520, steps=4)])
+    assert rc == 0 and out == ["0", "24", "1.0", "4"]
+
+
 def test_no_row_within_the_target_takes_the_lowest_fde(tmp_path, capsys):
     rows = [row(12, 1.8, 1.10, 0.06), row(16, 1.4, 1.05, 0.09)]
     rc, out = run(tmp_path, capsys, rows)

@@ -8,6 +8,8 @@ from gohome_training.datasets.splits import data_root, interaction_files
 from realdata import need
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "scripts"))
+from make_results import PREVIOUS_MODELS  # noqa: E402
 
 
 def test_eval_test_split_reports_the_test_files_per_location_and_pooled(tmp_path):
@@ -28,5 +30,7 @@ def test_eval_test_split_reports_the_test_files_per_location_and_pooled(tmp_path
     assert sorted(k for k in gohome if k.startswith("DR_")) == locations
     # The pooled row counts the windows of every location, once.
     assert gohome["all locations, pooled"] == sum(gohome[loc] for loc in locations) > 0
-    for backend in ("previous model", "constant velocity", "lane following"):
-        assert sum(backend in r[3] for r in rows) == len(locations) + 1
+    previous = [p for p in PREVIOUS_MODELS if p.exists()]  # each a row of its own
+    assert previous
+    for backend in [f"previous model `{p.name}`" for p in previous] + ["constant velocity", "lane following"]:
+        assert sum(r[3].strip() == backend for r in rows) == len(locations) + 1, backend

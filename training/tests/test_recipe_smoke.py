@@ -1,5 +1,5 @@
 """scripts/train_default_model.sh at toy scale (GOHOME_RECIPE_SMOKE=1, one INTERACTION location):
-the feature cache, the budgeted training of both stages in 2 processes, the tuning, the choice, the export and the
+the feature cache, the budgeted training in 2 processes, the tuning, the choice, the export and the
 docs, into a temporary directory; the bundled files in the repository stay untouched. A run cut
 by its budget exits 75 and the same command finishes it, with the weights of an uninterrupted run.
 A few minutes on 2 cores."""
@@ -19,6 +19,7 @@ from realdata import need
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "scripts" / "train_default_model.sh"
+RUN = "interaction10_laneframe"  # the recipe's run folder
 BUNDLED = sorted((ROOT / "models").glob("*.safetensors")) + [ROOT / "docs" / "tuning.md",
                                                             ROOT / "docs" / "results.md"]
 
@@ -44,7 +45,7 @@ def test_recipe_runs_end_to_end_at_toy_scale(tmp_path):
     first = recipe(out, env, "--budget", "0")
     assert first.returncode == 75, first.stdout[-3000:] + first.stderr[-3000:]
     assert "Run the same command again to go on" in first.stderr
-    ckpt = torch.load(out / "interaction10" / "checkpoint_last.pt", map_location="cpu", weights_only=False)
+    ckpt = torch.load(out / RUN / "checkpoint_last.pt", map_location="cpu", weights_only=False)
     assert ckpt["global_step"] == 1
     assert not list((out / "install" / "models").glob("*.safetensors"))
     done = recipe(out, env)
@@ -55,15 +56,15 @@ def test_recipe_runs_end_to_end_at_toy_scale(tmp_path):
     whole = tmp_path / "whole"
     again = recipe(whole, env)
     assert again.returncode == 0, again.stdout[-3000:] + again.stderr[-3000:]
-    for stage in ("interaction10", "interaction10_balanced"):
-        a = torch.load(out / stage / "checkpoint_last.pt", map_location="cpu", weights_only=False)
-        b = torch.load(whole / stage / "checkpoint_last.pt", map_location="cpu", weights_only=False)
-        assert a["global_step"] == b["global_step"] == 4  # 2 epochs of 32 windows, batch 8, 2 processes
-        for name, value in b["model"].items():
-            np.testing.assert_array_equal(a["model"][name].numpy(), value.numpy(), err_msg=f"{stage} {name}")
-    final = a  # the second stage: the heatmap loss summed per sample, from the first stage's end
+    final = torch.load(out / RUN / "checkpoint_last.pt", map_location="cpu", weights_only=False)
+    b = torch.load(whole / RUN / "checkpoint_last.pt", map_location="cpu", weights_only=False)
+    assert final["global_step"] == b["global_step"] == 4  # 2 epochs of 32 windows, batch 8, 2 processes
+    for name, value in b["model"].items():
+        np.testing.assert_array_equal(final["model"][name].numpy(), value.numpy(), err_msg=name)
+    # the recipe's model: lanes in their own frame, the heatmap loss summed per sample
+    assert final["config"]["model"]["lane_frame"] == "lane"
     assert final["config"]["loss"]["heatmap_reduction"] == "sample_sum"
-    assert final["config"]["init_from"] == str(out / "interaction10" / "checkpoint_last.pt")
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["install", RUN]
 
     # The choice the script installed is the one choose_settings.py makes from the tuning table.
     choice = subprocess.run([sys.executable, str(ROOT / "scripts" / "choose_settings.py"), str(out / "tuning.json")],
@@ -86,6 +87,6 @@ def test_recipe_runs_end_to_end_at_toy_scale(tmp_path):
     assert "| DR_USA_Roundabout_EP |" in results and "all locations, pooled" in results
     assert "constant velocity" in results and "previous model" in results
     assert (out / "install" / "docs" / "img" / "training_curves.png").stat().st_size > 0
-    for stage in ("interaction10", "interaction10_balanced"):  # a record per epoch (stage 1 over 2 calls)
-        lines = (out / stage / "metrics.jsonl").read_text().splitlines()
-        assert [json.loads(l)["epoch"] for l in lines] == [1, 2], stage
+    lines = (out / RUN / "metrics.jsonl").read_text().splitlines()  # a record per epoch, over 2 calls
+    assert [json.loads(l)["epoch"] for l in lines] == [1, 2]
+    assert cfg.lane_frame == "lane"  # and the exported file says so
