@@ -72,9 +72,11 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     cfg = T.load_config(args.config, args.overrides)
-    mcfg = T.model_config(cfg.get("model"))
-    model = T.GOHOME(mcfg)
-    model.load_state_dict(load_model(args.weights).state_dict())
+    # The network and its features come from the weights (their config travels in the file);
+    # --config gives the data and the loss.
+    model = load_model(args.weights)
+    mcfg = dict(model.cfg)
+    cfg["model"] = mcfg
     lcfg = cfg["loss"]
     loss_fn = T.GohomeLoss.from_config(model.grid, lcfg)
     train_ds, _ = T.build_datasets({**cfg, "val_data": None}, mcfg, progress=False)

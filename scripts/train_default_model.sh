@@ -9,8 +9,7 @@
 # OUT_DIR (default: models/runs, in the repository) gets interaction10_laneframe/, whose
 # checkpoint_last.pt (weights, Adam state, position in the run; about 5 MB, overwritten in place)
 # and metrics.jsonl are all a resume needs: commit them, and the same command goes on from there
-# on any machine. Epoch checkpoints and TensorBoard logs beside
-# them are not tracked.
+# on any machine. Epoch checkpoints and TensorBoard logs beside them are not tracked.
 # --budget (minutes, or with a unit: 150m, 2h): wall-clock time for this call. Training stops
 # cleanly when it is spent (checkpoint written) and the script exits with status 75; run it again
 # to go on, to the result an uninterrupted run gets. A checkpoint is written every 5 minutes too.
