@@ -51,7 +51,11 @@ bool check_state(const AgentState& s, InputFault& cause, std::string& detail) {
       !check_value("vx", s.vx, L::max_speed, s.t, cause, detail) ||
       !check_value("vy", s.vy, L::max_speed, s.t, cause, detail))
     return false;
-  return check_value("speed", std::hypot(s.vx, s.vy), L::max_speed, s.t, cause, detail);
+  // |vx|, |vy| <= max_speed here, so the square cannot overflow: no hypot needed.
+  if (s.vx * s.vx + s.vy * s.vy <= L::max_speed * L::max_speed) return true;
+  cause = InputFault::OutOfBounds;
+  detail = at_time("speed", std::sqrt(s.vx * s.vx + s.vy * s.vy), s.t);
+  return false;
 }
 
 bool check_size(double length, double width, InputFault& cause, std::string& detail) {
@@ -72,8 +76,24 @@ bool check_size(double length, double width, InputFault& cause, std::string& det
 bool check_agent(const Agent& a, InputFault& cause, std::string& detail) {
   using L = InputLimits;
   if (!check_size(a.length, a.width, cause, detail)) return false;
+  // One branch-free test per state first (a comparison with NaN is false): long histories are
+  // checked on every predict, and a state passes it exactly when check_state passes it.
+  const auto in_bounds = [](const AgentState& s, double previous) {
+    const bool time_ok = std::abs(s.t) <= L::max_abs_time && s.t > previous;
+    const bool state_ok = !s.valid || (std::abs(s.x) <= L::max_abs_coordinate &&
+                                       std::abs(s.y) <= L::max_abs_coordinate &&
+                                       std::abs(s.yaw) <= L::max_abs_yaw && std::abs(s.vx) <= L::max_speed &&
+                                       std::abs(s.vy) <= L::max_speed &&
+                                       s.vx * s.vx + s.vy * s.vy <= L::max_speed * L::max_speed);
+    return time_ok && state_ok;
+  };
   double previous = -INFINITY;
   for (const AgentState& s : a.history) {
+    if (in_bounds(s, previous)) {
+      previous = s.t;
+      continue;
+    }
+    // This state fails: the same tests again, in order, to name the cause.
     if (!check_value("t", s.t, L::max_abs_time, s.t, cause, detail)) return false;
     if (!(s.t > previous)) {
       cause = InputFault::TimeOrder;
@@ -82,8 +102,8 @@ bool check_agent(const Agent& a, InputFault& cause, std::string& detail) {
       detail = buf;
       return false;
     }
-    previous = s.t;
     if (!check_state(s, cause, detail)) return false;
+    previous = s.t;  // unreachable while in_bounds and the tests above agree
   }
   return true;
 }

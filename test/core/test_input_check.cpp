@@ -144,3 +144,39 @@ TEST(InputCheck, RepeatedIdsRejectEveryAgentWithTheIdInAgentOrder) {
 }
 
 }  // namespace
+
+// check_agent tests each state with one combined comparison first and names the cause with the
+// per-field tests only when it fails: the two must agree on every value, boundaries included.
+TEST(InputCheck, QuickTestAgreesWithTheNamedTests) {
+  using L = InputLimits;
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  const std::vector<double> coords{0, -L::max_abs_coordinate, L::max_abs_coordinate,
+                                   std::nextafter(L::max_abs_coordinate, inf), nan, -inf};
+  const std::vector<double> yaws{0.5, L::max_abs_yaw, std::nextafter(-L::max_abs_yaw, -inf), nan, inf};
+  const double edge = L::max_speed / std::sqrt(2.0);
+  const std::vector<double> speeds{0, -L::max_speed, L::max_speed, std::nextafter(L::max_speed, inf),
+                                   edge, std::nextafter(edge, inf), std::nextafter(edge, 0.0), nan, inf};
+  int checked = 0, rejected = 0;
+  for (double x : coords)
+    for (double yaw : yaws)
+      for (double vx : speeds)
+        for (double vy : speeds)
+          for (bool valid : {true, false}) {
+            Agent a = straight_track(1, 3);
+            AgentState& s = a.history[1];
+            s.x = x, s.yaw = yaw, s.vx = vx, s.vy = vy, s.valid = valid;
+            InputFault state_cause = InputFault::NoStateNow;
+            std::string state_detail;
+            const bool state_ok = check_state(s, state_cause, state_detail);
+            const Outcome o = check(a);
+            ASSERT_EQ(o.ok, state_ok) << "x " << x << " yaw " << yaw << " vx " << vx << " vy " << vy;
+            if (!o.ok) {
+              EXPECT_EQ(o.cause, state_cause);
+              EXPECT_EQ(o.detail, state_detail);
+              ++rejected;
+            }
+            ++checked;
+          }
+  EXPECT_GT(rejected, 0);
+  EXPECT_LT(rejected, checked);
+}
