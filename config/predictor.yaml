@@ -50,7 +50,8 @@ warn_throttle: 10.0
 # /diagnostics (diagnostic_updater): the status is published every this many s (also read by
 # the updater itself). ERROR without a usable map; WARN when no tracks came in the period, none
 # was usable, inputs were rejected in the period, more than fallback_warn_share of the targets got
-# the physics fallback, or the p99 prediction latency (last 200 cycles) is above latency_warn_ms.
+# the physics fallback, or the p99 latency (tracks message received to predictions published,
+# last 200 predictions) is above latency_warn_ms.
 diagnostic_period: 1.0
 fallback_warn_share: 0.5
 latency_warn_ms: 100.0
@@ -69,6 +70,8 @@ markers_topic: gohome/predictions/markers       # visualization_msgs/MarkerArray
 map_markers_topic: gohome/map/markers           # the map's lanes for RViz, latched (with publish_markers)
 heatmap_topic: gohome/predictions/heatmap       # nav_msgs/OccupancyGrid, when publish_heatmap
 processing_time_topic: gohome/predictions/processing_time  # std_msgs/Float64, ms per prediction cycle
+latency_topic: gohome/predictions/latency       # std_msgs/Float64, ms from the tracks message
+                                                # received to its predictions published
 # What the tracks topic carries: gohome (gohome/TrackedObjectArray) or autoware
 # (gohome/AutowareTrackedObjects: Autoware's TrackedObjects layout; ids from the UUIDs, the twist
 # in the object's frame).

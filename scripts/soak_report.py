@@ -45,6 +45,7 @@ def figures(summary, arr, base, tail, growth, died):
     t_end = float(summary["duration_s"])
     lat = arr.get("latency_ms", np.zeros((0, 2)))[:, 1]
     proc = arr.get("processing_ms", np.zeros((0, 2)))[:, 1]
+    inside = arr.get("nodelet_latency_ms", np.zeros((0, 2)))[:, 1]
 
     def pct(a, q):
         return f"{np.percentile(a, q):.1f}" if len(a) else "n/a"
@@ -64,6 +65,8 @@ def figures(summary, arr, base, tail, growth, died):
         f"| end-to-end latency p50 / p90 / p99 / max [ms] (period {period_ms:.0f} ms) | "
         f"{pct(lat, 50)} / {pct(lat, 90)} / {pct(lat, 99)} / {pct(lat, 100)} |",
         f"| answers later than the period | {np.mean(lat > period_ms):.1%} |" if len(lat) else "| answers later than the period | n/a |",
+        f"| inside the nodelet, tracks received to predictions published, p50 / p90 / p99 / max [ms] | "
+        f"{pct(inside, 50)} / {pct(inside, 90)} / {pct(inside, 99)} / {pct(inside, 100)} |",
         f"| processing time per cycle p50 / p99 [ms] | {pct(proc, 50)} / {pct(proc, 99)} |",
         f"| tracks messages sent / answered / not answered | {summary['sent']} / {summary['answered']} / "
         f"{summary.get('unanswered', summary['sent'] - summary['answered'])} |",
@@ -85,7 +88,7 @@ def figures(summary, arr, base, tail, growth, died):
 
 
 def plot(path, rss, arr, rows, period_ms):
-    """RSS over time above; end-to-end latency, the period and the run's events below."""
+    """RSS over time above; the latencies, the period and the run's events below."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -97,6 +100,9 @@ def plot(path, rss, arr, rows, period_ms):
     if "latency_ms" in arr:
         lt = arr["latency_ms"]
         ax2.plot(lt[:, 0] / 60, lt[:, 1], ".", ms=1.5, alpha=0.4, label="end-to-end latency")
+    if "nodelet_latency_ms" in arr:
+        lt = arr["nodelet_latency_ms"]
+        ax2.plot(lt[:, 0] / 60, lt[:, 1], ".", ms=1.5, alpha=0.4, label="received to published (nodelet)")
     ax2.axhline(period_ms, color="k", lw=0.8, ls="--", label=f"period {period_ms:.0f} ms")
     for kind, color in (("map_swap", "tab:green"), ("tf_gap", "tab:orange"), ("bad_burst", "tab:red")):
         for t, _ in rows.get(kind, []):

@@ -40,7 +40,7 @@ class PredictorNodelet : public nodelet::Nodelet {
   // Topic names and the other settings that are only needed while the nodelet connects.
   struct Topics {
     std::string input_format, map, tracks, predictions, markers, map_markers, heatmap,
-        processing_time, autoware_predictions, lcm_url, lcm_channel;
+        processing_time, latency, autoware_predictions, lcm_url, lcm_channel;
     bool lcm_enabled = false;
     int queue_size = 1;
   };
@@ -59,7 +59,8 @@ class PredictorNodelet : public nodelet::Nodelet {
   void on_autoware_tracks(const gohome::AutowareTrackedObjects::ConstPtr& msg);
   void on_tf_retry(const ros::WallTimerEvent&);
   void release_transformable();  // holds mutex_
-  void on_tracks(const gohome::TrackedObjectArray::ConstPtr& msg);  // holds mutex_
+  // received: the wall time on_tracks_received took it, for the latency figures.
+  void on_tracks(const gohome::TrackedObjectArray::ConstPtr& msg, ros::WallTime received);  // holds mutex_
   void on_timer(const ros::TimerEvent&);
   // Predictions run on their own thread, so that the callbacks only store tracks: every tracks
   // message reaches the histories however long a prediction takes (a history with holes is not
@@ -101,6 +102,7 @@ class PredictorNodelet : public nodelet::Nodelet {
     std::unordered_map<int64_t, gohome::TrackedObject> objects_in_map;
     std::unordered_map<int64_t, Uuid> uuids;
     ros::Time stamp;
+    ros::WallTime received;  // when the newest tracks message in it came in
     double t_now = 0;
   } snapshot_;
   uint64_t used_since_prediction_ = 0;  // tracks messages stored since the last snapshot
@@ -113,7 +115,7 @@ class PredictorNodelet : public nodelet::Nodelet {
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   struct WaitingTracks {
     gohome::TrackedObjectArray::ConstPtr msg;
-    ros::WallTime give_up;
+    ros::WallTime received, give_up;
   };
   std::deque<WaitingTracks> waiting_;  // for their transform, in arrival order
   ros::WallTimer tf_retry_timer_;
@@ -130,6 +132,7 @@ class PredictorNodelet : public nodelet::Nodelet {
   std::unordered_map<int64_t, int> seen_in_message_;  // object id -> count, reused per message
   std::vector<gohome::Rejection> rejected_;       // of the last prediction, reused
   ros::Time last_stamp_;                           // of the last tracks message used
+  ros::WallTime last_received_;                    // when that message came in
   uint32_t seq_ = 0;
   std::unordered_map<std::string, ros::WallTime> last_warning_;
 
@@ -141,13 +144,16 @@ class PredictorNodelet : public nodelet::Nodelet {
   };
   Counters counters_, reported_;
   ros::WallTime reported_at_;
-  std::vector<double> latency_ms_;  // ring of the last kLatencyWindow prediction cycles
-  size_t latency_next_ = 0;
+  // Rings of the last kLatencyWindow prediction cycles: the cycle's own time (processing), and
+  // from its tracks message received to its predictions published (latency).
+  std::vector<double> processing_ms_, latency_ms_;
+  size_t ring_next_ = 0;
   static constexpr size_t kLatencyWindow = 200;
   std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
 
   ros::Subscriber map_sub_, tracks_sub_;
-  ros::Publisher predictions_pub_, markers_pub_, map_markers_pub_, heatmap_pub_, time_pub_, autoware_pub_;
+  ros::Publisher predictions_pub_, markers_pub_, map_markers_pub_, heatmap_pub_, time_pub_, latency_pub_,
+      autoware_pub_;
   ros::Timer timer_, diagnostics_timer_;
 };
 

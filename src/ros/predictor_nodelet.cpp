@@ -125,6 +125,7 @@ PredictorNodelet::Topics PredictorNodelet::read_parameters(const ros::NodeHandle
   topics.map_markers = require<std::string>(pnh, "map_markers_topic");
   topics.heatmap = require<std::string>(pnh, "heatmap_topic");
   topics.processing_time = require<std::string>(pnh, "processing_time_topic");
+  topics.latency = require<std::string>(pnh, "latency_topic");
   return topics;
 }
 
@@ -167,6 +168,7 @@ void PredictorNodelet::connect(ros::NodeHandle& nh, const Topics& topics) {
   }
   if (publish_heatmap_) heatmap_pub_ = nh.advertise<nav_msgs::OccupancyGrid>(topics.heatmap, 2);
   time_pub_ = nh.advertise<std_msgs::Float64>(topics.processing_time, 10);
+  latency_pub_ = nh.advertise<std_msgs::Float64>(topics.latency, 10);
   if (autoware_output_)
     autoware_pub_ = nh.advertise<gohome::AutowarePredictedObjects>(topics.autoware_predictions, 10);
   map_sub_ = nh.subscribe(topics.map, 1, &PredictorNodelet::on_map, this);
@@ -179,6 +181,7 @@ void PredictorNodelet::connect(ros::NodeHandle& nh, const Topics& topics) {
 }
 
 void PredictorNodelet::start_diagnostics(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
+  processing_ms_.reserve(kLatencyWindow);
   latency_ms_.reserve(kLatencyWindow);
   reported_at_ = ros::WallTime::now();
   diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
@@ -260,6 +263,7 @@ void PredictorNodelet::on_map(const gohome::LaneletMap::ConstPtr& msg) {
 }
 
 void PredictorNodelet::on_tracks_received(const gohome::TrackedObjectArray::ConstPtr& msg) {
+  const ros::WallTime received = ros::WallTime::now();
   std::lock_guard<std::mutex> lock(mutex_);
   ++counters_.tracks_received;
   if (!have_map_) {
@@ -273,7 +277,7 @@ void PredictorNodelet::on_tracks_received(const gohome::TrackedObjectArray::Cons
                                std::to_string(tf_queue_size_) + " newer messages wait: oldest dropped");
     waiting_.pop_front();
   }
-  waiting_.push_back({msg, ros::WallTime::now() + ros::WallDuration(tf_timeout_)});
+  waiting_.push_back({msg, received, received + ros::WallDuration(tf_timeout_)});
   release_transformable();
 }
 
@@ -301,8 +305,9 @@ void PredictorNodelet::release_transformable() {
     std::string error;
     if (tf_buffer_->canTransform(map_frame_, msg->header.frame_id, msg->header.stamp, &error)) {
       const auto ready = msg;
+      const ros::WallTime received = it->received;
       it = waiting_.erase(it);
-      on_tracks(ready);
+      on_tracks(ready, received);
     } else if (now >= it->give_up || !ros::ok()) {
       reject("no transform", "no transform " + map_frame_ + " <- " + msg->header.frame_id + " at t=" +
                                  std::to_string(msg->header.stamp.toSec()) + " within " +
@@ -319,7 +324,7 @@ void PredictorNodelet::release_transformable() {
   }
 }
 
-void PredictorNodelet::on_tracks(const gohome::TrackedObjectArray::ConstPtr& msg) {
+void PredictorNodelet::on_tracks(const gohome::TrackedObjectArray::ConstPtr& msg, ros::WallTime received) {
   const std::string& sensor_frame = msg->header.frame_id;
   const ros::Time stamp = msg->header.stamp;
   geometry_msgs::TransformStamped map_from_sensor;
@@ -377,6 +382,7 @@ void PredictorNodelet::on_tracks(const gohome::TrackedObjectArray::ConstPtr& msg
       current_targets_.push_back(obj.id);
   }
   last_stamp_ = stamp;
+  last_received_ = received;
   ++used_since_prediction_;
   if (predict_rate_ <= 0) request_prediction();
 }
@@ -425,6 +431,7 @@ bool PredictorNodelet::take_snapshot() {
     snapshot_.uuids = uuids_;
   }
   snapshot_.stamp = last_stamp_;
+  snapshot_.received = last_received_;
   snapshot_.t_now = history_->last_time();
   return true;
 }
@@ -495,9 +502,12 @@ void PredictorNodelet::predict_and_publish() {
       break;
     }
   }
-  std_msgs::Float64 ms;
-  ms.data = (ros::WallTime::now() - start).toSec() * 1e3;
+  const ros::WallTime published = ros::WallTime::now();
+  std_msgs::Float64 ms, latency;
+  ms.data = (published - start).toSec() * 1e3;
+  latency.data = (published - snapshot_.received).toSec() * 1e3;
   time_pub_.publish(ms);
+  latency_pub_.publish(latency);
 
   std::lock_guard<std::mutex> lock(mutex_);
   if (lcm_failed) warn_once("lcm:publish", "LCM publish on channel " + lcm_->channel() + " failed");
@@ -505,10 +515,12 @@ void PredictorNodelet::predict_and_publish() {
   counters_.targets += preds.size();
   for (const auto& p : preds) counters_.fallbacks += p.fallback;
   if (latency_ms_.size() < kLatencyWindow) {
-    latency_ms_.push_back(ms.data);
+    processing_ms_.push_back(ms.data);
+    latency_ms_.push_back(latency.data);
   } else {
-    latency_ms_[latency_next_] = ms.data;
-    latency_next_ = (latency_next_ + 1) % kLatencyWindow;
+    processing_ms_[ring_next_] = ms.data;
+    latency_ms_[ring_next_] = latency.data;
+    ring_next_ = (ring_next_ + 1) % kLatencyWindow;
   }
 }
 
@@ -522,6 +534,7 @@ void PredictorNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& sta
   const uint64_t targets = c.targets - r.targets, fallbacks = c.fallbacks - r.fallbacks;
   const double fallback_share = targets ? static_cast<double>(fallbacks) / static_cast<double>(targets) : 0.0;
   const double p50 = percentile(latency_ms_, 0.5), p99 = percentile(latency_ms_, 0.99);
+  const double processing_p50 = percentile(processing_ms_, 0.5), processing_p99 = percentile(processing_ms_, 0.99);
   std::string rejected_now;
   for (const auto& [cause, n] : c.rejected) {
     const auto it = r.rejected.find(cause);
@@ -537,7 +550,9 @@ void PredictorNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& sta
   status.add("map lane pieces", map_pieces_);
   status.addf("tracks rate [Hz]", "%.2f", static_cast<double>(c.tracks_received - r.tracks_received) / period);
   status.addf("prediction rate [Hz]", "%.2f", static_cast<double>(c.predictions - r.predictions) / period);
-  status.addf("latency p50 [ms]", "%.2f", p50);
+  status.addf("processing p50 [ms]", "%.2f", processing_p50);
+  status.addf("processing p99 [ms]", "%.2f", processing_p99);
+  status.addf("latency p50 [ms]", "%.2f", p50);  // tracks message received to predictions published
   status.addf("latency p99 [ms]", "%.2f", p99);
   status.addf("fallback share", "%.3f", fallback_share);
   status.add("targets predicted (total)", c.targets);
