@@ -56,11 +56,13 @@ RowVectorXf vector_param(const TensorMap& t, const std::string& name, int size);
 struct Linear {
   RowMatrixXf weight;  // (out, in)
   RowVectorXf bias;    // (out); empty for a layer without bias
-  // weight packed by pack() (load() calls it); a layer assembled by hand and not packed, or of
-  // one output, takes the plain Eigen product.
+  // weight packed by pack() (load() calls it unless told not to); a layer assembled by hand and
+  // not packed, or of one output, takes the plain Eigen product.
   PackedMatrix packed;
+  // pack = false: for a layer whose weight is only read directly (never through apply), so that
+  // no packed copy is built that nothing reads.
   static Linear load(const TensorMap& t, const std::string& prefix, int out, int in,
-                     bool with_bias = true);
+                     bool with_bias = true, bool pack = true);
   void pack();  // for out > 1: one output is a matrix-vector product, which Eigen does unpadded
   int in() const { return static_cast<int>(weight.cols()); }
   int out() const { return static_cast<int>(weight.rows()); }

@@ -108,11 +108,11 @@ RowVectorXf vector_param(const TensorMap& t, const std::string& name, int size) 
 
 // ---- Linear ----------------------------------------------------------------------------------
 Linear Linear::load(const TensorMap& t, const std::string& prefix, int out, int in,
-                    bool with_bias) {
+                    bool with_bias, bool pack) {
   Linear l;
   l.weight = matrix_param(t, prefix + ".weight", out, in);
   if (with_bias) l.bias = vector_param(t, prefix + ".bias", out);
-  l.pack();
+  if (pack) l.pack();
   return l;
 }
 

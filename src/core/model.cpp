@@ -154,17 +154,19 @@ Model::Model(const WeightsFile& file) : cfg_(file.config()) {
   }
   impl->l2a = nn::MultiHeadAttention::load(t, "l2a", C, cfg_.num_heads);
   impl->a2a = nn::MultiHeadAttention::load(t, "a2a", C, cfg_.num_heads);
-  impl->ego2lanes = nn::Linear::load(t, "ego2lanes", C, 2 * C);
+  // ego2lanes and traj_mlp are read through their weights (the lane half of ego2lanes packed on
+  // its own below, the completion as matrix-vector products): no packed copy of the whole.
+  impl->ego2lanes = nn::Linear::load(t, "ego2lanes", C, 2 * C, true, /*pack=*/false);
   impl->lane_score = nn::Linear::load(t, "lane_score", 1, C);
   impl->raster_long = nn::Linear::load(t, "raster_long", cfg_.raster_rows() * Rc, C);
   impl->raster_lat = nn::Linear::load(t, "raster_lat", cfg_.raster_cols() * Rc, C);
   impl->image_proj = nn::Linear::load(t, "image_proj", Rc, Rc + 1);
   impl->cell_hidden = nn::Linear::load(t, "cell_hidden", cfg_.cell_hidden, 2 * Rc + kCellGeomDim);
   impl->cell_out = nn::Linear::load(t, "cell_out", 1, cfg_.cell_hidden);
-  impl->traj_mlp[0] =
-      nn::Linear::load(t, "traj_mlp.0", cfg_.mlp_hidden, kTargetStepDim * cfg_.hist_steps + 2);
-  impl->traj_mlp[1] = nn::Linear::load(t, "traj_mlp.1", cfg_.mlp_hidden, cfg_.mlp_hidden);
-  impl->traj_mlp[2] = nn::Linear::load(t, "traj_mlp.2", 2 * cfg_.future_steps, cfg_.mlp_hidden);
+  impl->traj_mlp[0] = nn::Linear::load(t, "traj_mlp.0", cfg_.mlp_hidden,
+                                       kTargetStepDim * cfg_.hist_steps + 2, true, /*pack=*/false);
+  impl->traj_mlp[1] = nn::Linear::load(t, "traj_mlp.1", cfg_.mlp_hidden, cfg_.mlp_hidden, true, false);
+  impl->traj_mlp[2] = nn::Linear::load(t, "traj_mlp.2", 2 * cfg_.future_steps, cfg_.mlp_hidden, true, false);
   impl->ego_lanes_packed = nn::PackedMatrix(impl->ego2lanes.weight.leftCols(C));
   impl->geometry = HeatmapGeometry::from_config(cfg_);
   impl_ = std::move(impl);
