@@ -43,6 +43,10 @@ struct ModelConfig {
   int max_agents = 64;
   int lane_points = 10;
   double lane_split_length = 10.0;  // target mean lanelet length after splitting (m)
+  // Lanelets wider than this (m, their median width) are split across into parallel sub-lanelets
+  // at most this wide (LaneGraph::build), so that the lane rasters reach across them; 0 = never. Optional on read
+  // (absent: 0) and written only when set, so configs from before it read and hash the same.
+  double lane_max_width = 0.0;
   double raster_length = 20.0;
   double raster_width = 4.0;
   double raster_resolution = 0.5;

@@ -39,6 +39,10 @@ struct LanePiece {
   int64_t lanelet_id = 0;      // source lanelet
   int piece_index = 0;         // 0..num_pieces-1 along the source lanelet
   int num_pieces = 1;
+  // Across a lanelet wider than ModelConfig::lane_max_width, split into parallel sub-lanelets:
+  // 0 (at the left bound) .. num_sub_lanes-1; 0 of 1 for a lanelet kept whole.
+  int sub_lane = 0;
+  int num_sub_lanes = 1;
   double length = 0;           // arc length of this piece (m)
   Eigen::MatrixX2d points;     // (lane_points, 2), world frame
   Eigen::MatrixX2d tangents;   // (lane_points, 2), unit

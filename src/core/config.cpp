@@ -26,6 +26,7 @@ struct RealField {
 constexpr const char* kClassesKey = "classes";
 // Added after format 1 files were written: absent means the value those files ran with.
 constexpr const char* kLaneFrameKey = "lane_frame";
+constexpr const char* kLaneMaxWidthKey = "lane_max_width";
 constexpr const char* kLaneFrameAbsent = "target";
 
 const IntField kIntFields[] = {
@@ -104,6 +105,9 @@ void ModelConfig::validate() const {
   require_positive("max_agents", max_agents);
   if (lane_points < 2) fail("lane_points", "must be >= 2");
   require_positive("lane_split_length", lane_split_length);
+  // 0 turns the split off; below 1 m (a typo, a corrupt file) it would cut lanes into slivers.
+  if (!std::isfinite(lane_max_width) || (lane_max_width != 0.0 && lane_max_width < 1.0))
+    fail(kLaneMaxWidthKey, "must be 0 (off) or >= 1 m (got " + std::to_string(lane_max_width) + ")");
   require_positive("raster_resolution", raster_resolution);
   require_positive("raster_length", raster_length);
   require_positive("raster_width", raster_width);
@@ -157,6 +161,7 @@ std::string ModelConfig::to_json() const {
   for (const auto& f : kRealFields) j[f.name] = this->*f.member;
   j[kClassesKey] = classes;
   j[kLaneFrameKey] = lane_frame;
+  if (lane_max_width != 0.0) j[kLaneMaxWidthKey] = lane_max_width;
   return j.dump();
 }
 
@@ -214,9 +219,17 @@ ModelConfig ModelConfig::from_json(const std::string& text) {
       cfg.lane_frame = it->get<std::string>();
     }
   }
+  {
+    auto it = j.find(kLaneMaxWidthKey);
+    if (it != j.end()) {
+      ++known;
+      if (!it->is_number()) fail(kLaneMaxWidthKey, "must be a number, got " + it->dump());
+      cfg.lane_max_width = it->get<double>();
+    }
+  }
   if (known != j.size()) {
     for (auto it = j.begin(); it != j.end(); ++it) {
-      bool found = it.key() == kClassesKey || it.key() == kLaneFrameKey;
+      bool found = it.key() == kClassesKey || it.key() == kLaneFrameKey || it.key() == kLaneMaxWidthKey;
       for (const auto& f : kIntFields) found = found || it.key() == f.name;
       for (const auto& f : kRealFields) found = found || it.key() == f.name;
       if (!found) fail(it.key(), "is not a model config key");

@@ -269,6 +269,151 @@ struct BuildState {
   void warn(const std::string& w) const { warnings->push_back(w); }
 };
 
+// 0. Wide lanelets become parallel sub-lanelets (ModelConfig::lane_max_width > 0): a lane raster
+// reaches raster_width / 2 to each side of its centerline (the paper's 4 m across), and some
+// INTERACTION maps draw a roundabout's lanes or a flared entry as one lanelet up to 18 m wide, where
+// a quarter of the moving vehicles are farther than that from the centerline (docs/architecture.md,
+// "Lane graph"). Sub-lanelet k of n lies between the fractions k/n and (k+1)/n of the way from the
+// left bound to the right one, each bound resampled evenly in arc length; n = ceil(median width
+// / lane_max_width), at most kMaxSubLanes. The first keeps the lanelet's id, the others get ids
+// unused in the map. Links into a split lanelet go to the sub-lanelets whose fraction range
+// overlaps the linking one's (predecessors, successors), to its rightmost (as a left neighbour)
+// or its leftmost (as a right neighbour); sub-lanelets are each other's neighbours.
+constexpr int kMaxSubLanes = 8;
+
+struct SplitMap {
+  std::vector<Lanelet> lanelets;
+  struct Sub {
+    int64_t source = 0;
+    int k = 0, n = 1;
+  };
+  std::unordered_map<int64_t, Sub> sub_of;  // ids of the sub-lanelets of split lanelets
+};
+
+// The bounds of a lanelet paired point by point (evenly in arc length), or false when the
+// lanelet cannot be split (no two usable bounds: LaneGraph::build then judges it as it is).
+bool paired_bounds(const Lanelet& l, Polyline& left, Polyline& right) {
+  if (l.left_bound.size() < 2 || l.right_bound.size() < 2) return false;
+  if (!coordinates_fault(l.left_bound, "left_bound").empty() || !coordinates_fault(l.right_bound, "right_bound").empty())
+    return false;
+  ArcLengthPath a, b;
+  a.assign(l.left_bound);
+  b.assign(l.right_bound);
+  if (a.size() < 2 || b.size() < 2 || a.length() > kMaxLaneletLength || b.length() > kMaxLaneletLength) return false;
+  const size_t m = std::max({l.left_bound.size(), l.right_bound.size(),
+                             static_cast<size_t>(std::ceil(std::max(a.length(), b.length()) / kBoundSpacing)) + 1});
+  left.resize(m);
+  right.resize(m);
+  for (size_t i = 0; i < m; ++i) {
+    const double u = static_cast<double>(i) / static_cast<double>(m - 1);
+    left[i] = a.point(u * a.length());
+    right[i] = b.point(u * b.length());
+  }
+  return true;
+}
+
+SplitMap split_wide_lanelets(const std::vector<Lanelet>& lanelets, double max_width, std::vector<std::string>& warnings) {
+  SplitMap out;
+  // Pass 1: how many sub-lanelets each (first occurrence of an) id becomes, and their ids.
+  std::unordered_set<int64_t> used;
+  int64_t top = std::numeric_limits<int64_t>::min();
+  for (const auto& l : lanelets) {
+    for (const auto* list : {&l.predecessors, &l.successors, &l.left_neighbors, &l.right_neighbors})
+      for (int64_t id : *list) top = std::max(top, id);
+    used.insert(l.id);
+    top = std::max(top, l.id);
+  }
+  std::unordered_map<int64_t, std::vector<int64_t>> subs;  // split lanelets only
+  std::unordered_map<int64_t, std::pair<Polyline, Polyline>> bounds;
+  std::unordered_set<int64_t> considered;
+  for (const auto& l : lanelets) {
+    if (!considered.insert(l.id).second) continue;  // a duplicate id: collect_usable keeps the first
+    Polyline left, right;
+    if (!paired_bounds(l, left, right)) continue;
+    // The median width, not the largest: a lane that only flares where it meets a junction
+    // stays whole (at the INTERACTION intersections many do).
+    std::vector<double> widths(left.size());
+    for (size_t i = 0; i < left.size(); ++i) widths[i] = (left[i] - right[i]).norm();
+    std::nth_element(widths.begin(), widths.begin() + widths.size() / 2, widths.end());
+    const double median = widths[widths.size() / 2];
+    int n = static_cast<int>(std::ceil(median / max_width - 1e-9));
+    if (n <= 1) continue;
+    if (n > kMaxSubLanes) {
+      warnings.push_back("lanelet " + std::to_string(l.id) + ": " + std::to_string(median) + " m wide, split into " +
+                         std::to_string(kMaxSubLanes) + " sub-lanelets only (lane_max_width " +
+                         std::to_string(max_width) + " m)");
+      n = kMaxSubLanes;
+    }
+    if (top > std::numeric_limits<int64_t>::max() - n) continue;  // no fresh ids: left whole
+    std::vector<int64_t> ids{l.id};
+    while (static_cast<int>(ids.size()) < n) {
+      ++top;
+      if (used.insert(top).second) ids.push_back(top);
+    }
+    subs[l.id] = std::move(ids);
+    bounds[l.id] = {std::move(left), std::move(right)};
+  }
+  // Pass 2: the map with the links re-aimed; `k of n` is the linking lanelet's own fraction.
+  const auto remap = [&](const std::vector<int64_t>& list, int relation, int k, int n) {
+    std::vector<int64_t> ids;
+    for (int64_t id : list) {
+      const auto it = subs.find(id);
+      if (it == subs.end()) {
+        ids.push_back(id);
+        continue;
+      }
+      const std::vector<int64_t>& to = it->second;
+      const int m = static_cast<int>(to.size());
+      if (relation == kLeft) {
+        ids.push_back(to.back());
+      } else if (relation == kRight) {
+        ids.push_back(to.front());
+      } else {
+        for (int j = 0; j < m; ++j)  // [j/m, (j+1)/m) overlaps [k/n, (k+1)/n)
+          if (static_cast<long long>(j) * n < static_cast<long long>(k + 1) * m &&
+              static_cast<long long>(j + 1) * n > static_cast<long long>(k) * m)
+            ids.push_back(to[j]);
+      }
+    }
+    return ids;
+  };
+  std::unordered_set<int64_t> emitted;
+  for (const auto& l : lanelets) {
+    const auto it = subs.find(l.id);
+    if (it == subs.end() || !emitted.insert(l.id).second) {  // whole, or a duplicate id
+      Lanelet c = l;
+      c.predecessors = remap(l.predecessors, kPred, 0, 1);
+      c.successors = remap(l.successors, kSucc, 0, 1);
+      c.left_neighbors = remap(l.left_neighbors, kLeft, 0, 1);
+      c.right_neighbors = remap(l.right_neighbors, kRight, 0, 1);
+      out.lanelets.push_back(std::move(c));
+      continue;
+    }
+    const std::vector<int64_t>& ids = it->second;
+    const auto& [left, right] = bounds.at(l.id);
+    const int n = static_cast<int>(ids.size());
+    for (int k = 0; k < n; ++k) {
+      Lanelet c;
+      c.id = ids[k];
+      c.width = l.width / n;
+      c.left_bound.resize(left.size());
+      c.right_bound.resize(left.size());
+      for (size_t i = 0; i < left.size(); ++i) {
+        const Vec2 across = right[i] - left[i];
+        c.left_bound[i] = left[i] + across * (static_cast<double>(k) / n);
+        c.right_bound[i] = left[i] + across * (static_cast<double>(k + 1) / n);
+      }
+      c.predecessors = remap(l.predecessors, kPred, k, n);
+      c.successors = remap(l.successors, kSucc, k, n);
+      c.left_neighbors = k > 0 ? std::vector<int64_t>{ids[k - 1]} : remap(l.left_neighbors, kLeft, k, n);
+      c.right_neighbors = k < n - 1 ? std::vector<int64_t>{ids[k + 1]} : remap(l.right_neighbors, kRight, k, n);
+      out.sub_of[c.id] = {l.id, k, n};
+      out.lanelets.push_back(std::move(c));
+    }
+  }
+  return out;
+}
+
 // 1. Usable lanelets; the first occurrence of an id decides.
 void collect_usable(const std::vector<Lanelet>& lanelets, BuildState& b) {
   std::unordered_set<int64_t> seen;
@@ -445,11 +590,20 @@ LaneGraph LaneGraph::build(const std::vector<Lanelet>& lanelets, const ModelConf
   LaneGraph graph;
   BuildState b;
   b.warnings = &graph.warnings_;
-  collect_usable(lanelets, b);
+  SplitMap split;
+  if (cfg.lane_max_width > 0) split = split_wide_lanelets(lanelets, cfg.lane_max_width, graph.warnings_);
+  collect_usable(cfg.lane_max_width > 0 ? split.lanelets : lanelets, b);
   split_into_pieces(cfg, b, graph.pieces_);
   link_lanelets(b);
   relate_pieces(b.geoms, graph.pieces_);
   rasterize_pieces(b.geoms, cfg, graph.pieces_);
+  for (auto& p : graph.pieces_) {  // pieces name the map's lanelet, and which sub-lanelet of it
+    const auto it = split.sub_of.find(p.lanelet_id);
+    if (it == split.sub_of.end()) continue;
+    p.lanelet_id = it->second.source;
+    p.sub_lane = it->second.k;
+    p.num_sub_lanes = it->second.n;
+  }
   graph.lane_points_ = cfg.lane_points;
   graph.build_index();
   return graph;

@@ -27,6 +27,8 @@ void bind_lane_graph(py::module_& m) {
       .def_readonly("lanelet_id", &LanePiece::lanelet_id)
       .def_readonly("piece_index", &LanePiece::piece_index)
       .def_readonly("num_pieces", &LanePiece::num_pieces)
+      .def_readonly("sub_lane", &LanePiece::sub_lane)
+      .def_readonly("num_sub_lanes", &LanePiece::num_sub_lanes)
       .def_readonly("length", &LanePiece::length)
       .def_property_readonly("points", [](const LanePiece& p) { return matrix_to_np(p.points); })
       .def_property_readonly("tangents", [](const LanePiece& p) { return matrix_to_np(p.tangents); })

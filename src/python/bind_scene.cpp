@@ -37,6 +37,7 @@ void bind_config(py::module_& m) {
       .def_readwrite("max_agents", &ModelConfig::max_agents)
       .def_readwrite("lane_points", &ModelConfig::lane_points)
       .def_readwrite("lane_split_length", &ModelConfig::lane_split_length)
+      .def_readwrite("lane_max_width", &ModelConfig::lane_max_width)
       .def_readwrite("raster_length", &ModelConfig::raster_length)
       .def_readwrite("raster_width", &ModelConfig::raster_width)
       .def_readwrite("raster_resolution", &ModelConfig::raster_resolution)

@@ -127,6 +127,20 @@ TEST(Config, LaneFrameIsOptionalAndChecked) {
   expect_config_error_naming(j.dump(), "lane_frame");
 }
 
+TEST(Config, LaneMaxWidthIsOptionalWrittenOnlyWhenSetAndChecked) {
+  json j = json::parse(ModelConfig().to_json());
+  EXPECT_FALSE(j.contains("lane_max_width")) << "configs from before the key hash the same";
+  EXPECT_EQ(ModelConfig::from_json(j.dump()).lane_max_width, 0.0);
+  j["lane_max_width"] = 6.0;
+  const ModelConfig c = ModelConfig::from_json(j.dump());
+  EXPECT_EQ(c.lane_max_width, 6.0);
+  EXPECT_EQ(json::parse(c.to_json()).at("lane_max_width"), 6.0);
+  j["lane_max_width"] = 0.25;  // a sliver
+  expect_config_error_naming(j.dump(), "lane_max_width");
+  j["lane_max_width"] = "wide";
+  expect_config_error_naming(j.dump(), "lane_max_width");
+}
+
 TEST(Config, UnknownKeyIsNamed) {
   json j = json::parse(ModelConfig().to_json());
   j["chanels"] = 64;

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "gohome/config.hpp"
+#include "gohome/errors.hpp"
 #include "gohome/lane_graph.hpp"
 
 #include "scene_helpers.hpp"
@@ -233,4 +234,98 @@ TEST(LaneGraph, NearestLaneAndNearQueriesMatchBruteForce) {
     }
   }
   EXPECT_EQ(LaneGraph().distance_to_nearest_lane(Vec2(0, 0)), std::numeric_limits<double>::infinity());
+}
+
+namespace {
+
+// A straight lanelet along +x from x0 to x1 between the bounds y = left and y = right (left > right).
+Lanelet bounded(int64_t id, double x0, double x1, double left, double right) {
+  Lanelet l;
+  l.id = id;
+  l.left_bound = {{x0, left}, {x1, left}};
+  l.right_bound = {{x0, right}, {x1, right}};
+  return l;
+}
+
+// The pieces of one source lanelet's sub-lane, in piece order.
+std::vector<int> pieces_of(const LaneGraph& g, int64_t lanelet, int sub) {
+  std::vector<int> out;
+  for (int i = 0; i < static_cast<int>(g.pieces().size()); ++i)
+    if (g.pieces()[i].lanelet_id == lanelet && g.pieces()[i].sub_lane == sub) out.push_back(i);
+  return out;
+}
+
+bool has(const std::vector<int>& v, int x) { return std::find(v.begin(), v.end(), x) != v.end(); }
+
+}  // namespace
+
+// A 12 m wide lanelet and lane_max_width 5: three sub-lanes 4 m wide, centred 4 m apart, each
+// other's neighbours; its 4 m wide successor stays whole and follows all three; the 7 m wide one
+// beside it splits in two, and its right sub-lane is the 12 m lanelet's left neighbour.
+TEST(LaneGraph, WideLaneletsSplitIntoParallelSubLanes) {
+  std::vector<Lanelet> ls;
+  ls.push_back(bounded(10, 0, 20, 6, -6));    // 12 m wide
+  ls.push_back(bounded(11, 20, 40, 2, -2));   // 4 m, its successor
+  ls.push_back(bounded(12, 0, 20, 13, 6));    // 7 m, to its left
+  ls[0].successors = {11};
+  ls[1].predecessors = {10};
+  ls[0].left_neighbors = {12};
+  ls[2].right_neighbors = {10};
+  ModelConfig cfg;
+  cfg.lane_split_length = 20.0;  // one piece per lanelet
+  const LaneGraph whole = LaneGraph::build(ls, cfg);
+  ASSERT_EQ(whole.pieces().size(), 3u);
+  cfg.lane_max_width = 5.0;
+  const LaneGraph g = LaneGraph::build(ls, cfg);
+  ASSERT_EQ(g.pieces().size(), 6u) << "3 + 1 + 2 pieces";
+  EXPECT_TRUE(g.warnings().empty());
+  for (int k = 0; k < 3; ++k) {
+    const std::vector<int> p = pieces_of(g, 10, k);
+    ASSERT_EQ(p.size(), 1u) << "sub-lane " << k;
+    const auto& piece = g.pieces()[p[0]];
+    EXPECT_EQ(piece.num_sub_lanes, 3);
+    for (int i = 0; i < piece.points.rows(); ++i) {
+      EXPECT_NEAR(piece.points(i, 1), 4.0 - 4.0 * k, 1e-9);  // left bound first
+      EXPECT_NEAR(piece.widths[i], 4.0, 1e-9);
+    }
+    // Neighbours across, the successor along.
+    const auto& rel = piece.relations;
+    EXPECT_EQ(k > 0, k > 0 && has(rel[gohome::kLeft], pieces_of(g, 10, k - 1)[0]));
+    EXPECT_EQ(k < 2, k < 2 && has(rel[gohome::kRight], pieces_of(g, 10, k + 1)[0]));
+    EXPECT_TRUE(has(rel[gohome::kSucc], pieces_of(g, 11, 0)[0]));
+  }
+  const auto& succ = g.pieces()[pieces_of(g, 11, 0)[0]];
+  EXPECT_EQ(succ.num_sub_lanes, 1);
+  EXPECT_EQ(succ.relations[gohome::kPred].size(), 3u) << "the whole successor follows every sub-lane";
+  EXPECT_EQ(pieces_of(g, 12, 0).size() + pieces_of(g, 12, 1).size(), 2u);
+  EXPECT_TRUE(has(g.pieces()[pieces_of(g, 10, 0)[0]].relations[gohome::kLeft], pieces_of(g, 12, 1)[0]))
+      << "the leftmost sub-lane's left neighbour is the nearer half of the lanelet to its left";
+  // Every point across the 12 m lanelet is within 2 m (a raster's half width) of a sub-lane's
+  // centreline; kept whole, its edges were 6 m from the only one.
+  for (double y = -6; y <= 6; y += 0.25) {
+    double nearest = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < 3; ++k) nearest = std::min(nearest, std::abs(y - g.pieces()[pieces_of(g, 10, k)[0]].points(0, 1)));
+    EXPECT_LE(nearest, 2.0 + 1e-9) << "y = " << y;
+  }
+  EXPECT_NEAR(whole.pieces()[pieces_of(whole, 10, 0)[0]].points(0, 1), 0.0, 1e-9);
+}
+
+// Off (0) and too narrow lanelets leave the map as it was, a lanelet wide only where it flares
+// too (the median width counts); a lanelet without bounds (a width attribute only) is never
+// split; a sliver width is refused by the config.
+TEST(LaneGraph, LaneSplitOnlyWhereBoundsAreWide) {
+  std::vector<Lanelet> ls{bounded(1, 0, 20, 2, -2), straight(2, {0, 10}, {20, 10}, 12.0)};
+  Lanelet flare = bounded(3, 0, 20, 22, 18);  // 4 m wide, 14 m over its last 2 m (a junction mouth)
+  flare.left_bound = {{0, 22}, {18, 22}, {20, 27}};
+  flare.right_bound = {{0, 18}, {18, 18}, {20, 13}};
+  ls.push_back(flare);
+  ModelConfig cfg;
+  cfg.lane_max_width = 5.0;
+  const LaneGraph g = LaneGraph::build(ls, cfg);
+  for (const auto& p : g.pieces()) EXPECT_EQ(p.num_sub_lanes, 1);
+  EXPECT_EQ(g.pieces().size(), LaneGraph::build(ls, ModelConfig()).pieces().size());
+  cfg.lane_max_width = 0.5;
+  EXPECT_THROW(cfg.validate(), gohome::ConfigError);
+  cfg.lane_max_width = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(cfg.validate(), gohome::ConfigError);
 }

@@ -24,10 +24,7 @@ def default_model_config() -> dict:
 def model_config(overrides: Optional[Mapping] = None) -> dict:
     """Defaults + overrides, validated by the C++ reader (unknown keys raise ConfigError)."""
     cfg = default_model_config()
-    for key, value in (overrides or {}).items():
-        if key not in cfg:
-            raise _core.ConfigError(f"model config: '{key}' is not a model config key")
-        cfg[key] = value
+    cfg.update(overrides or {})  # the C++ reader names an unknown key (optional keys are not in the defaults)
     return json.loads(to_core_config(cfg).to_json())
 
 

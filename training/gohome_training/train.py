@@ -255,13 +255,18 @@ def evaluate(model: GOHOME, loader, loss_fn: GohomeLoss, max_samples: int, miss_
     return metrics
 
 
+# Model config keys a fine-tuning run may change from its init_from weights: they change how a
+# map becomes lanes, not one parameter's shape or meaning.
+_INIT_FREE_KEYS = frozenset({"lane_max_width"})
+
+
 def _init_weights(model: GOHOME, path: str, mcfg: Mapping) -> None:
     """Starts from the weights of a checkpoint (.pt) or an exported .safetensors file, with a
     fresh optimizer and schedule (fine-tuning); the model config must be the same."""
     from .export import load_model
     source = load_model(path)
     other = dict(source.cfg)
-    diff = {k: (other.get(k), v) for k, v in mcfg.items() if other.get(k) != v}
+    diff = {k: (other.get(k), v) for k, v in mcfg.items() if k not in _INIT_FREE_KEYS and other.get(k) != v}
     if diff:
         raise ValueError(f"init_from {path}: model config differs (key: (file, run)): {diff}")
     model.load_state_dict(source.state_dict())

@@ -117,6 +117,10 @@ def test_samples_per_epoch_and_init_from(tmp_path, small_dataset):
     cfg3["model"]["channels"] = 8
     with pytest.raises(ValueError, match="channels"):
         run(cfg3, datasets=(small_dataset, None))
+    # How the map becomes lanes may change (lane_max_width: wide lanelets split), nothing else.
+    cfg4 = small_train_cfg(tmp_path / "fourth", "train.max_steps=1", f"init_from={first / 'checkpoint_last.pt'}")
+    cfg4["model"]["lane_max_width"] = 6.0
+    assert run(cfg4, datasets=(small_dataset, None))["global_step"] == 1
 
 
 def test_device_choice(monkeypatch):
