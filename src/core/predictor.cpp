@@ -51,6 +51,7 @@ void check_consistent(const ModelConfig& a, const std::string& path_a, const Mod
   GOHOME_CHECK_FIELD(max_agents);
   GOHOME_CHECK_FIELD(lane_points);
   GOHOME_CHECK_FIELD(lane_split_length);
+  GOHOME_CHECK_FIELD(lane_max_width);  // one LaneGraph: the same lanes for every model
   GOHOME_CHECK_FIELD(raster_length);
   GOHOME_CHECK_FIELD(raster_width);
   GOHOME_CHECK_FIELD(raster_resolution);

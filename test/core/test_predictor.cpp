@@ -390,6 +390,16 @@ TEST_F(PredictorTest, InconsistentWeightsFilesNameTheField) {
   } catch (const WeightsError& e) {
     EXPECT_NE(std::string(e.what()).find("future_steps"), std::string::npos) << e.what();
   }
+  // One lane graph serves every model of an ensemble: they must split lanes alike.
+  ModelConfig split;
+  split.lane_max_width = 8.0;
+  const std::string split_path = write_random_weights(split, 5, "d.safetensors");
+  try {
+    Predictor p({*weights_, split_path});
+    FAIL() << "expected WeightsError";
+  } catch (const WeightsError& e) {
+    EXPECT_NE(std::string(e.what()).find("lane_max_width"), std::string::npos) << e.what();
+  }
   // A model of another width but the same features and outputs may join the ensemble.
   ModelConfig wider;
   wider.mlp_hidden = 32;
