@@ -1,7 +1,8 @@
 // libFuzzer harness: the map side of the scene conversion. Arbitrary lanelets (points from edge
 // cases: NaN, infinities, 1e30, repeated points; links to absent, skipped or repeated ids) go
 // through LaneGraph::build, then the lane queries and the featurizer with one agent among them,
-// and the raster cells of every lane it finds. Only InputError may escape the core.
+// and the raster cells of every lane it finds, with lanelets kept whole or split into sub-lanes.
+// Only InputError may escape the core.
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -33,9 +34,17 @@ gohome::Polyline polyline(gohome::fuzz::ByteReader& in, double x0, double y0) {
 
 }  // namespace
 
+// The default config, and one that splits every lanelet wider than 1 m into sub-lanes
+// (lane_max_width), so that the split and its re-aimed links see the same edge cases.
+gohome::ModelConfig split_config() {
+  gohome::ModelConfig c;
+  c.lane_max_width = 1.0;
+  return c;
+}
+
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  static const gohome::ModelConfig cfg;
-  static const gohome::Featurizer featurizer(cfg);
+  static const gohome::ModelConfig whole_cfg, split_cfg = split_config();
+  static const gohome::Featurizer whole_featurizer(whole_cfg), split_featurizer(split_cfg);
   gohome::fuzz::ByteReader in(data, size);
   std::vector<gohome::Lanelet> lanelets(static_cast<size_t>(in.small(9)));
   for (gohome::Lanelet& l : lanelets) {
@@ -48,6 +57,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     for (auto* links : {&l.predecessors, &l.successors, &l.left_neighbors, &l.right_neighbors})
       for (int k = in.small(3); k > 0; --k) links->push_back(in.small(14) - 1);
   }
+  const bool split = in.flag();  // read after the lanelets: the corpus keeps its meaning
+  const gohome::ModelConfig& cfg = split ? split_cfg : whole_cfg;
+  const gohome::Featurizer& featurizer = split ? split_featurizer : whole_featurizer;
   const gohome::LaneGraph graph = gohome::LaneGraph::build(lanelets, cfg);
   const gohome::Vec2 query(in.number(40), in.number(40));
   const double d = graph.distance_to_nearest_lane(query);
