@@ -427,11 +427,14 @@ void GraphConv::apply(ConstMat f, const RelationLists& relations, OutMat y,
                          ") outside the " + std::to_string(n) + " lanes");
   auto agg = s.agg.topRows(n);
   agg.leftCols(c) = f;
+  // Block 1 + r of row dst: the sum of f over dst's sources in relation r.
+  const auto gather_dense = [&](int r) {
+    for (const auto& [dst, src] : relations[r]) agg.block(dst, (1 + r) * c, 1, c) += f.row(src);
+  };
   const bool packed = packed_dense.rows() == weight.rows() && packed_dense.depth() == 3 * c;
   if (!packed) {  // hand-assembled layer: all five blocks dense, one product
     agg.rightCols(kNumRelations * c).setZero();
-    for (int r = 0; r < kNumRelations; ++r)
-      for (const auto& [dst, src] : relations[r]) agg.block(dst, (1 + r) * c, 1, c) += f.row(src);
+    for (int r = 0; r < kNumRelations; ++r) gather_dense(r);
     linear_nt(agg, weight, bias, y);
     norm.apply(y);
     relu(y);
@@ -439,8 +442,8 @@ void GraphConv::apply(ConstMat f, const RelationLists& relations, OutMat y,
   }
   // Every sum is gathered before y is written (y may alias f).
   agg.middleCols(c, 2 * c).setZero();
-  for (int r = kPred; r <= kSucc; ++r)
-    for (const auto& [dst, src] : relations[r]) agg.block(dst, (1 + r) * c, 1, c) += f.row(src);
+  gather_dense(kPred);
+  gather_dense(kSucc);
   for (int side = 0; side < 2; ++side) {
     auto& nodes = s.side_nodes[side];
     nodes.clear();
