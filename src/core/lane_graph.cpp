@@ -129,6 +129,24 @@ bool point_in_polygon(const Polyline& poly, const Vec2& p) {
   return inside;
 }
 
+// Two bounds resampled to the same number of points evenly in arc length, paired point by point:
+// the larger of their point counts, and one point every kBoundSpacing of the longer bound when it
+// is not longer than kMaxLaneletLength. Both paths have 2 or more points and finite lengths.
+void pair_bounds(const ArcLengthPath& left, size_t left_points, const ArcLengthPath& right,
+                 size_t right_points, Polyline& a, Polyline& b) {
+  const double ll = left.length(), lr = right.length();
+  size_t n = std::max(left_points, right_points);
+  if (std::max(ll, lr) <= kMaxLaneletLength)
+    n = std::max(n, static_cast<size_t>(std::ceil(std::max(ll, lr) / kBoundSpacing)) + 1);
+  a.resize(n);
+  b.resize(n);
+  for (size_t k = 0; k < n; ++k) {
+    const double u = static_cast<double>(k) / static_cast<double>(n - 1);
+    a[k] = left.point(u * ll);
+    b[k] = right.point(u * lr);
+  }
+}
+
 bool all_finite(const Polyline& line) {
   return std::all_of(line.begin(), line.end(), [](const Vec2& p) { return p.allFinite(); });
 }
@@ -145,16 +163,14 @@ BoundsCenterline centerline_from_bounds(const Polyline& left_bound, const Polyli
   const double ll = left.length(), lr = right.length();
   // Finite points near 1e308 can still give an infinite length, and then NaN points.
   if (!std::isfinite(ll) || !std::isfinite(lr)) return out;
-  size_t n = std::max(left_bound.size(), right_bound.size());
-  if (std::max(ll, lr) <= kMaxLaneletLength)
-    n = std::max(n, static_cast<size_t>(std::ceil(std::max(ll, lr) / kBoundSpacing)) + 1);
+  Polyline a, b;
+  pair_bounds(left, left_bound.size(), right, right_bound.size(), a, b);
+  const size_t n = a.size();
   out.centerline.reserve(n);
   double width_sum = 0.0;
   for (size_t k = 0; k < n; ++k) {
-    const double u = static_cast<double>(k) / static_cast<double>(n - 1);
-    const Vec2 a = left.point(u * ll), b = right.point(u * lr);
-    out.centerline.push_back(0.5 * (a + b));
-    width_sum += (a - b).norm();
+    out.centerline.push_back(0.5 * (a[k] + b[k]));
+    width_sum += (a[k] - b[k]).norm();
   }
   out.width = width_sum / static_cast<double>(n);
   if (!std::isfinite(out.width) || !all_finite(out.centerline)) return {};
@@ -290,7 +306,7 @@ struct SplitMap {
   std::unordered_map<int64_t, Sub> sub_of;  // ids of the sub-lanelets of split lanelets
 };
 
-// The bounds of a lanelet paired point by point (evenly in arc length), or false when the
+// The bounds of a lanelet paired point by point (pair_bounds), or false when the
 // lanelet cannot be split (no two usable bounds: LaneGraph::build then judges it as it is).
 bool paired_bounds(const Lanelet& l, Polyline& left, Polyline& right) {
   if (l.left_bound.size() < 2 || l.right_bound.size() < 2) return false;
@@ -300,15 +316,7 @@ bool paired_bounds(const Lanelet& l, Polyline& left, Polyline& right) {
   a.assign(l.left_bound);
   b.assign(l.right_bound);
   if (a.size() < 2 || b.size() < 2 || a.length() > kMaxLaneletLength || b.length() > kMaxLaneletLength) return false;
-  const size_t m = std::max({l.left_bound.size(), l.right_bound.size(),
-                             static_cast<size_t>(std::ceil(std::max(a.length(), b.length()) / kBoundSpacing)) + 1});
-  left.resize(m);
-  right.resize(m);
-  for (size_t i = 0; i < m; ++i) {
-    const double u = static_cast<double>(i) / static_cast<double>(m - 1);
-    left[i] = a.point(u * a.length());
-    right[i] = b.point(u * b.length());
-  }
+  pair_bounds(a, l.left_bound.size(), b, l.right_bound.size(), left, right);  // as centerline_from_bounds pairs them
   return true;
 }
 

@@ -381,25 +381,23 @@ TEST_F(PredictorTest, EnsembleOfIdenticalModelsEqualsTheSingleModel) {
 }
 
 TEST_F(PredictorTest, InconsistentWeightsFilesNameTheField) {
+  // An ensemble of the fixture's weights and weights of `cfg` is refused, naming `field`.
+  const auto expect_refused = [&](const ModelConfig& cfg, int seed, const char* file, const char* field) {
+    const std::string path = write_random_weights(cfg, seed, file);
+    try {
+      Predictor p({*weights_, path});
+      ADD_FAILURE() << "expected WeightsError naming " << field;
+    } catch (const WeightsError& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  };
   ModelConfig other;
   other.future_steps = 20;
-  const std::string path = write_random_weights(other, 3, "b.safetensors");
-  try {
-    Predictor p({*weights_, path});
-    FAIL() << "expected WeightsError";
-  } catch (const WeightsError& e) {
-    EXPECT_NE(std::string(e.what()).find("future_steps"), std::string::npos) << e.what();
-  }
+  expect_refused(other, 3, "b.safetensors", "future_steps");
   // One lane graph serves every model of an ensemble: they must split lanes alike.
   ModelConfig split;
   split.lane_max_width = 8.0;
-  const std::string split_path = write_random_weights(split, 5, "d.safetensors");
-  try {
-    Predictor p({*weights_, split_path});
-    FAIL() << "expected WeightsError";
-  } catch (const WeightsError& e) {
-    EXPECT_NE(std::string(e.what()).find("lane_max_width"), std::string::npos) << e.what();
-  }
+  expect_refused(split, 5, "d.safetensors", "lane_max_width");
   // A model of another width but the same features and outputs may join the ensemble.
   ModelConfig wider;
   wider.mlp_hidden = 32;
