@@ -1,8 +1,12 @@
 #!/usr/bin/env python3
 """Per-target latency of the C++ Predictor against torch eager, TorchScript and ONNX Runtime.
 
-Same weights, same targets, one process, one thread each, alternating target by target (the
-order of the backends rotates), so that a change of machine load falls on all of them alike.
+Same weights, same targets, one process, one thread each, alternating (the order of the
+backends rotates), so that a change of machine load falls on all of them alike:
+- `--alternate target` (default): backend after backend on each target, so every call finds the
+  caches holding the other backends' weights and buffers: the cold-cache figure;
+- `--alternate pass`: each backend predicts all targets of a scene in a row, then the next one,
+  as the nodelet predicts all targets of a tracks message: the warm-cache figure.
 Every backend runs the whole prediction of one target: featurize, rank the lanes, the raster
 cells of the top-k, the heatmap, the greedy sampler, trajectory completion and the world
 transform. The steps that are not the network (featurizer, raster cells, sampler, frames) are
@@ -378,19 +382,36 @@ def check_equal(cpp, others, targets: List[Target]) -> Tuple[List[Target], Dict[
     return kept, worst
 
 
-def time_backends(backends, targets: List[Target], reps: int) -> Dict[str, List[float]]:
+ALTERNATE = ("target", "pass")
+
+
+def timing_order(n_backends: int, n_targets: int, reps: int, alternate: str) -> List[Tuple[int, int]]:
+    """(backend index, target index) in the order they are timed: every backend on every target
+    once per rep, the backends' order rotating (by target and rep for "target", by rep for
+    "pass", where a backend runs all targets in a row)."""
+    if alternate not in ALTERNATE:
+        raise ValueError(f"alternate must be one of {ALTERNATE}, not {alternate!r}")
+    order = []
+    for rep in range(reps):
+        if alternate == "pass":
+            for k in range(n_backends):
+                order += [((rep + k) % n_backends, i) for i in range(n_targets)]
+        else:
+            for i in range(n_targets):
+                order += [((rep + i + k) % n_backends, i) for k in range(n_backends)]
+    return order
+
+
+def time_backends(backends, targets: List[Target], reps: int, alternate: str = "target") -> Dict[str, List[float]]:
     us = {b.name: [] for b in backends}
     for t in targets:  # warm-up: every buffer and every shape seen once
         for b in backends:
             b.predict(t)
-    n = len(backends)
-    for rep in range(reps):
-        for i, t in enumerate(targets):
-            shift = (rep + i) % n
-            for b in backends[shift:] + backends[:shift]:
-                t0 = time.perf_counter_ns()
-                b.predict(t)
-                us[b.name].append((time.perf_counter_ns() - t0) / 1e3)
+    for k, i in timing_order(len(backends), len(targets), reps, alternate):
+        b = backends[k]
+        t0 = time.perf_counter_ns()
+        b.predict(targets[i])
+        us[b.name].append((time.perf_counter_ns() - t0) / 1e3)
     return us
 
 
@@ -415,6 +436,9 @@ def main(argv=None) -> int:
                     help="INTERACTION locations (their first validation file); none: synthetic scene only")
     ap.add_argument("--targets", type=int, default=40, help="targets per location, spread over the file (default 40)")
     ap.add_argument("--reps", type=int, default=5, help="timed passes over the targets (default 5)")
+    ap.add_argument("--alternate", choices=ALTERNATE, default="target",
+                    help="target: backend after backend on each target (cold caches, default); pass: each "
+                         "backend runs all targets of a scene in a row (warm caches, as in the nodelet)")
     ap.add_argument("--no-synthetic", action="store_true", help="skip the synthetic paper-size scene")
     ap.add_argument("--json", type=Path, help="also write the results here")
     args = ap.parse_args(argv)
@@ -435,7 +459,8 @@ def main(argv=None) -> int:
 
     model_name, flags = cpu_description()
     print(f"[compare] cpu: {model_name} [{' '.join(flags)}]; {os.cpu_count()} cores; C++ core built for "
-          f"{core.core_build_level()}, product kernel {core.product_kernel()}; torch {torch.__version__}, onnxruntime {onnxruntime.__version__}, one thread each")
+          f"{core.core_build_level()}, product kernel {core.product_kernel()}; torch {torch.__version__}, onnxruntime {onnxruntime.__version__}, one thread each; "
+          f"alternating by {args.alternate}")
     model = load_weights(str(args.weights)).eval()
     cfg = dict(model.cfg)
     predictor = core.Predictor([str(args.weights)], [])
@@ -470,7 +495,7 @@ def main(argv=None) -> int:
                   flush=True)
             if not kept:
                 continue
-            us = time_backends(backends, kept, args.reps)
+            us = time_backends(backends, kept, args.reps, args.alternate)
             results[scene] = {n: dict(percentiles(v), targets=len(kept)) for n, v in us.items()}
     names = [b.name for b in backends]
     real = [s for s in results if not s.startswith("synthetic")]
@@ -479,7 +504,7 @@ def main(argv=None) -> int:
     if args.json:
         args.json.write_text(json.dumps(dict(cpu=model_name, flags=flags, kernel=core.product_kernel(),
                                              torch=torch.__version__, onnxruntime=onnxruntime.__version__,
-                                             reps=args.reps, results=results, equality=equality,
+                                             reps=args.reps, alternate=args.alternate, results=results, equality=equality,
                                              real_scenes=real), indent=1))
     return 0
 

@@ -27,9 +27,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from gohome_training.data import collate
 from gohome_training.export import load_weights
-from gohome_training.feature_cache import cached_split, cells_for_top_lanes, evenly_spaced_indices
+from gohome_training.feature_cache import cached_split, evenly_spaced_indices, heatmap_of, window_batches
 from gohome_training.featurizer import to_core_config
 from gohome_training.metrics.displacement import MISS_THRESHOLD_M
 from gohome_training.modules.gohome import greedy_sample, nearest_end_distance
@@ -66,14 +65,11 @@ def main() -> int:
     stats = {name: dict(max_diff=0.0, rel=[], moved=[], fde=[], seconds=0.0) for name in variants}
     print(f"{args.weights.name}: top_k {int(cfg['top_k'])}, radius {radius:g} m, {steps} mean-shift steps; "
           f"{len(indices)} of {len(val)} validation windows; torch {torch.__version__}, 1 thread")
-    for a in range(0, len(indices), args.batch):
-        batch = collate([val[i] for i in indices[a:a + args.batch]])
+    for _, batch in window_batches(val, indices, args.batch):
         heats, ends = {}, {}
         for name, (model, autocast) in variants.items():
             t0 = time.perf_counter()
-            with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=autocast):
-                out = model(batch, None, lambda top: cells_for_top_lanes(fz, val.lane_graph, batch, top))
-            heats[name] = out["heatmap"].float().numpy()
+            heats[name] = heatmap_of(model, fz, val, batch, autocast)
             stats[name]["seconds"] += time.perf_counter() - t0
             ends[name] = [greedy_sample(h, ref.grid, k, radius, steps) for h in heats[name]]
         gt = batch["gt_future"][:, -1].numpy().astype(float)

@@ -7,8 +7,8 @@ training), next to the previous models, constant velocity and lane following; th
 
     source scripts/env.sh
     python scripts/make_results.py [--models models/gohome_interaction.safetensors ...]
-        [--previous models/previous/gohome_interaction10_target.safetensors ...]
-        [--runs models/runs/interaction10_laneframe] [--stride 50] [--windows 1500] [--out docs/results.md]
+        [--previous models/previous/gohome_interaction10_laneframe.safetensors ...]
+        [--runs models/runs/interaction10_laneframe models/runs/interaction10_sublanes] [--stride 50] [--windows 1500] [--out docs/results.md]
 """
 from __future__ import annotations
 
@@ -32,7 +32,8 @@ from gohome_training.predict import BaselineBackend, CppBackend, TorchBackend
 ROOT = Path(__file__).resolve().parents[1]
 # The models the bundled one replaced, newest first: rows beside it in the tables.
 PREVIOUS_MODELS = [ROOT / "models" / "previous" / n for n in
-                   ("gohome_interaction10_target.safetensors", "gohome_interaction_ep0.safetensors")]
+                   ("gohome_interaction10_laneframe.safetensors", "gohome_interaction10_target.safetensors",
+                    "gohome_interaction_ep0.safetensors")]
 
 
 def predict_all(backend, scenarios, spec: WindowSpec, classes) -> Dict:
@@ -332,7 +333,8 @@ def parse_args():
     ap.add_argument("--previous", nargs="*", type=Path, default=PREVIOUS_MODELS,
                     help="the models the bundled one replaced, newest first, for comparison (each skipped "
                          "when absent)")
-    ap.add_argument("--runs", nargs="*", type=Path, default=[ROOT / "models" / "runs" / "interaction10_laneframe"],
+    ap.add_argument("--runs", nargs="*", type=Path, default=[ROOT / "models" / "runs" / n for n in
+                                                     ("interaction10_laneframe", "interaction10_sublanes")],
                     help="training run dirs (with metrics.jsonl) for the learning curve")
     ap.add_argument("--stride", type=int, default=50,
                     help="steps between the validation windows of the location table (50: one every 5 s)")

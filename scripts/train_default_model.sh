@@ -1,20 +1,26 @@
 #!/usr/bin/env bash
-# Trains the bundled default model, training/configs/interaction10_laneframe.yaml (all 10
-# INTERACTION locations plus the CommonRoad and ScenarioNet training files, 48 epochs, lanes
-# encoded in their own frame, the heatmap loss summed per sample), and once it is complete
-# chooses the sampler settings on validation and regenerates docs/tuning.md and docs/results.md.
+# Trains the bundled default model in two stages, and once both are complete chooses the sampler
+# settings on validation and regenerates docs/tuning.md and docs/results.md:
+#   1. training/configs/interaction10_laneframe.yaml: all 10 INTERACTION locations plus the
+#      CommonRoad and ScenarioNet training files, 48 epochs, lanes encoded in their own frame, the
+#      heatmap loss summed per sample;
+#   2. training/configs/interaction10_sublanes.yaml: from stage 1's final weights, 40 epochs at a
+#      lower learning rate over windows every 0.5 s, with lanelets wider than 8 m split into
+#      parallel sub-lanes (model.lane_max_width).
 #
 #   scripts/train_default_model.sh [--budget 150m] [OUT_DIR]
 #
-# OUT_DIR (default: models/runs, in the repository) gets interaction10_laneframe/, whose
-# checkpoint_last.pt (weights, Adam state, position in the run; about 5 MB, overwritten in place)
-# and metrics.jsonl are all a resume needs: commit them, and the same command goes on from there
-# on any machine. Epoch checkpoints and TensorBoard logs beside them are not tracked.
+# OUT_DIR (default: models/runs, in the repository) gets interaction10_laneframe/ and
+# interaction10_sublanes/, whose checkpoint_last.pt (weights, Adam state, position in the run;
+# about 5 MB, overwritten in place) and metrics.jsonl are all a resume needs: commit them, and the
+# same command goes on from there on any machine. Epoch checkpoints and TensorBoard logs beside
+# them are not tracked.
 # --budget (minutes, or with a unit: 150m, 2h): wall-clock time for this call. Training stops
 # cleanly when it is spent (checkpoint written) and the script exits with status 75; run it again
 # to go on, to the result an uninterrupted run gets. A checkpoint is written every 5 minutes too.
-# The feature cache (about 7.5 GB, 2 minutes on 2 cores) goes to $GOHOME_CACHE_DIR
-# (default ~/.cache/gohome/features) and is rebuilt where the data or the features change.
+# The feature caches (stage 1 about 7.5 GB, stage 2 about 15 GB; a few minutes each on 2 cores)
+# go to $GOHOME_CACHE_DIR (default ~/.cache/gohome/features) and are rebuilt where the data or
+# the features change.
 # GOHOME_TRAIN_PROCS (default 2): training processes (torchrun, gloo), one core each.
 # GOHOME_TRAIN_DEVICE=cuda trains in one process on a GPU (docs/training.md, "On a GPU").
 # GOHOME_RECIPE_SMOKE=1 runs the whole script at toy scale (a few steps, a small tuning grid)
@@ -56,9 +62,11 @@ cache="${GOHOME_CACHE_DIR:-$HOME/.cache/gohome/features}"
 export GOHOME_CACHE_DIR="$cache"  # tune_sampler.py and make_results.py read the same cache
 procs="${GOHOME_TRAIN_PROCS:-2}"
 device="${GOHOME_TRAIN_DEVICE:-cpu}"
-run_dir="$out/interaction10_laneframe"
+run_dir="$out/interaction10_laneframe"     # stage 1
+stage2_dir="$out/interaction10_sublanes"   # stage 2: the bundled model
 common=("samples.cache_dir=$cache" "train.device=$device" train.progress=false resume=auto)
 config=(--config configs/interaction10_laneframe.yaml "${common[@]}")
+smoke=()
 tune_args=()
 results_args=()
 dest="$root"   # where models/ and docs/ are written
@@ -108,10 +116,13 @@ train_stage() {
   fi
 }
 train_stage "$run_dir" "${config[@]}"
+config2=(--config configs/interaction10_sublanes.yaml "${common[@]}" "${smoke[@]}")
+gohome-cache "${config2[@]}" --workers "$(nproc)"
+train_stage "$stage2_dir" "${config2[@]}" "init_from=$run_dir/checkpoint_last.pt"
 
-# The run is complete: sampler settings on validation, the default model, its docs.
+# Both stages are complete: sampler settings on validation, the default model, its docs.
 untuned="$out/interaction10_untuned.safetensors"
-gohome-export --checkpoint "$run_dir/checkpoint_last.pt" --out "$untuned"
+gohome-export --checkpoint "$stage2_dir/checkpoint_last.pt" --out "$untuned"
 python "$root/scripts/tune_sampler.py" --models "$untuned" --miss 2.0 1.4 1.8 2.2 2.6 \
   "${tune_args[@]}" --out "$out/tuning.md" --json "$out/tuning.json" > "$out/tune.log" 2>&1
 # The lowest validation minFDE6 among the settings with MR6 <= 4 % (the project's target; all
@@ -120,7 +131,7 @@ choice="$(python "$root/scripts/choose_settings.py" "$out/tuning.json")"
 read -r _ TOP_K RADIUS STEPS <<< "$choice"
 echo "default model: top_k=$TOP_K sampler_radius=$RADIUS sampler_mean_shift_steps=$STEPS"
 default_model="$dest/models/gohome_interaction.safetensors"
-gohome-export --checkpoint "$run_dir/checkpoint_last.pt" \
+gohome-export --checkpoint "$stage2_dir/checkpoint_last.pt" \
   --set "top_k=$TOP_K" "sampler_radius=$RADIUS" "sampler_mean_shift_steps=$STEPS" --out "$default_model"
 {
   echo "# Sampler settings on the validation split"
@@ -130,5 +141,5 @@ gohome-export --checkpoint "$run_dir/checkpoint_last.pt" \
   echo
   sed "s/^# Sampler settings on the validation split/## The grid/" "$out/tuning.md"
 } > "$dest/docs/tuning.md"
-python "$root/scripts/make_results.py" --models "$default_model" --runs "$run_dir" \
+python "$root/scripts/make_results.py" --models "$default_model" --runs "$run_dir" "$stage2_dir" \
   --out "$dest/docs/results.md" "${results_args[@]}"

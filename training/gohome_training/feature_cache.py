@@ -442,21 +442,30 @@ def cells_for_top_lanes(featurizer: "_core.Featurizer", graph_of, batch: Mapping
     return torch.from_numpy(geom_out), torch.from_numpy(pixel_out)
 
 
+def window_batches(dataset, indices: Sequence[int], batch_size: int = 32):
+    """Yields (indices, collated cpu batch) over these windows of a dataset, batch_size at a time."""
+    from .data import collate
+    for a in range(0, len(indices), batch_size):
+        idx = list(indices[a:a + batch_size])
+        yield idx, collate([dataset[i] for i in idx])
+
+
+def heatmap_of(model, fz, dataset, batch, autocast: bool = False) -> np.ndarray:
+    """(B, H*W) float32 numpy heatmap of one model on a collated batch of a dataset without
+    raster cells, with the cells of the model's own top lanes (fz: a Featurizer of its config).
+    autocast: the forward under torch.autocast("cpu", bfloat16)."""
+    with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=autocast):
+        out = model(batch, None, lambda top: cells_for_top_lanes(fz, dataset.lane_graph, batch, top))
+    return out["heatmap"].float().numpy()
+
+
 def batched_heatmaps(models, dataset, indices: Sequence[int], batch_size: int = 32):
     """Yields (indices, heatmaps (B, H*W) float32 numpy averaged over models, cpu batch) for
     windows of a dataset without raster cells (CachedDataset, SampleDataset(with_cells=False)),
     each model with the cells of its own top lanes (models may differ in top_k only)."""
-    from .data import collate
     fz = _core.Featurizer(to_core_config(models[0].cfg))
-    for a in range(0, len(indices), batch_size):
-        idx = list(indices[a:a + batch_size])
-        batch = collate([dataset[i] for i in idx])
-        heat = None
-        with torch.no_grad():
-            for m in models:
-                out = m(batch, None, lambda top: cells_for_top_lanes(fz, dataset.lane_graph, batch, top))
-                h = out["heatmap"].numpy()
-                heat = h if heat is None else heat + h
+    for idx, batch in window_batches(dataset, indices, batch_size):
+        heat = sum(heatmap_of(m, fz, dataset, batch) for m in models)
         yield idx, heat / len(models), batch
 
 

@@ -108,3 +108,23 @@ def test_check_equal_lets_a_rare_sampler_near_tie_through():
     assert len(kept) == 40 and worst["flips"]["near_ties"] == 1 and worst["flips"]["points_m"] == 0.0
     with pytest.raises(SystemExit, match="3 near-ties in 40 targets"):
         bench.check_equal(Cpp(), [Flips({1, 2, 3})], targets)
+
+
+def test_timing_order_times_every_backend_on_every_target_once_a_rep():
+    bench = load_bench()
+    for alternate in bench.ALTERNATE:
+        order = bench.timing_order(4, 5, 3, alternate)
+        assert len(order) == 4 * 5 * 3
+        for rep in range(3):
+            chunk = order[rep * 20:(rep + 1) * 20]
+            assert sorted(chunk) == [(k, i) for k in range(4) for i in range(5)], alternate
+    # target: the four backends back to back on each target, the first one rotating
+    target = bench.timing_order(4, 5, 1, "target")
+    assert [i for _, i in target[:8]] == [0, 0, 0, 0, 1, 1, 1, 1]
+    assert [k for k, _ in target[:8]] == [0, 1, 2, 3, 1, 2, 3, 0]
+    # pass: one backend over all targets, then the next; the first backend rotates by rep
+    passes = bench.timing_order(4, 5, 2, "pass")
+    assert passes[:6] == [(0, 0), (0, 1), (0, 2), (0, 3), (0, 4), (1, 0)]
+    assert passes[20] == (1, 0)
+    with pytest.raises(ValueError, match="alternate must be one of"):
+        bench.timing_order(4, 5, 1, "scene")
