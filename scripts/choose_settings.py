@@ -6,10 +6,12 @@
        sampler_mean_shift_steps)
 
 Per model: the lowest INTERACTION minFDE6 among the (top_k, radius, steps) rows with MR6 <= 4 %
-(the project's target), or among all rows when none reaches it. Rows level to the millimetre go
-to the cheaper setting (fewer top lanes, then fewer mean-shift steps: on 4000 windows a
-millimetre or one missed window is noise, and each top lane costs a raster), then the lower MR6.
-With several models, the default is the one whose choice is better by the same rule.
+(the project's target), or among all rows when none reaches it. Rows within a millimetre of that
+lowest minFDE6 count as level and go to the cheaper setting (fewer top lanes, then fewer
+mean-shift steps: on 4000 windows a millimetre or one missed window is noise, and each top lane
+costs a raster), then the lower MR6, then the lower minFDE6.
+With several models, the default is the one whose choice has the lower minFDE6 (within the MR6
+target first), then the lower MR6.
 """
 from __future__ import annotations
 
@@ -17,16 +19,19 @@ import json
 import sys
 
 MAX_MR = 0.04
+LEVEL_M = 1e-3  # minFDE6 differences below this are noise on 4000 windows
 
 
 def choose(rows):
     ok = [r for r in rows if r["interaction"]["MR"] <= MAX_MR] or rows
-    return min(ok, key=lambda r: (round(r["interaction"]["minFDE"], 3), r["top_k"], r["mean_shift_steps"],
-                                  r["interaction"]["MR"]))
+    best = min(r["interaction"]["minFDE"] for r in ok)
+    level = [r for r in ok if r["interaction"]["minFDE"] < best + LEVEL_M]
+    return min(level, key=lambda r: (r["top_k"], r["mean_shift_steps"], r["interaction"]["MR"],
+                                     r["interaction"]["minFDE"]))
 
 
 def rank(row):
-    return (row["interaction"]["MR"] > MAX_MR, round(row["interaction"]["minFDE"], 3), row["interaction"]["MR"])
+    return (row["interaction"]["MR"] > MAX_MR, row["interaction"]["minFDE"], row["interaction"]["MR"])
 
 
 def main(paths) -> int:

@@ -55,17 +55,17 @@ MEAN_MIN_FDE = 3.0   # measured 0.93 m
 FIRST_POINT = 1.0    # measured 0.25 m; m between the first predicted point and the truth at t_now + dt
 # Bounds of the bundled model (minADE/minFDE over its K = 6 modes) on this synthetic scene; they
 # hold whatever the golden file says. The synthetic traffic keeps its speed through intersections
-# and never yields, which real drivers do. The bundled lane-frame 10-location model
-# (models/runs/interaction10_laneframe, 2026-12-25; sha256 in the golden file) measures minADE
-# 0.793 m, minFDE 1.226 m over 308 predictions (lockstep: the same), still worse here than the
-# physics fallback (0.48 / 0.93 m) but better than the target-frame model bundled before it
-# (1.114 / 2.343 m), which expected more of the braking it learnt from INTERACTION; on real
-# validation traffic it is the best of them (docs/results.md: 0.629 m minFDE6 pooled, against
-# 0.699 m). The bounds, about 1.4 x those values, stay far under what a wrong frame or a stale
-# history gives (tens of metres). A new model that is worse fails here: review it, then move the
-# bounds with the new measurement (scripts/record_golden.sh prints it).
-NETWORK_MEAN_MIN_ADE = 1.10
-NETWORK_MEAN_MIN_FDE = 1.70
+# and never yields, which real drivers do. The bundled model (stage 2 with wide lanelets split,
+# models/runs/interaction10_sublanes epoch 20, 2026-12-25; sha256 in the golden file) measures
+# minADE 0.900 m, minFDE 1.573 m over 308 predictions (lockstep: the same), worse here than the
+# physics fallback (0.48 / 0.93 m) and than the stage-1 model bundled before it (0.793 / 1.226 m),
+# while on real validation traffic it is far better (docs/results.md: 0.484 m minFDE6 pooled,
+# against 0.629 m); the target-frame model before those measured 1.114 / 2.343 m. The bounds,
+# about 1.4 x the measurement, stay far under what a wrong frame or a stale history gives (tens of
+# metres). A new model that is worse fails here: review it, then move the bounds with the new
+# measurement (scripts/record_golden.sh prints it).
+NETWORK_MEAN_MIN_ADE = 1.25
+NETWORK_MEAN_MIN_FDE = 2.20
 # Golden comparison: the C++ core is deterministic and every history is fixed by lockstep.
 GOLDEN_TOL_M = 1e-3
 GOLDEN_TOL_P = 1e-5

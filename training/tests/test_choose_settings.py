@@ -31,15 +31,20 @@ def test_lowest_fde_within_the_miss_rate_target(tmp_path, capsys):
     assert rc == 0 and out == ["0", "12", "1.2", "3"]
 
 
-def test_rows_level_to_the_millimetre_go_to_the_cheaper_setting(tmp_path, capsys):
-    # 0.6233 and 0.6231 m are level at 3 decimals: fewer top lanes wins over one missed window
-    # fewer, and at equal top_k fewer mean-shift steps; a lower minFDE still beats both.
-    rows = [row(24, 1.0, 0.6233, 0.0500, steps=3), row(16, 1.0, 0.6231, 0.0503, steps=3),
-            row(16, 1.0, 0.6229, 0.0510, steps=4)]
+def test_rows_within_a_millimetre_go_to_the_cheaper_setting(tmp_path, capsys):
+    # All rows miss more than 4 %, so all compete. 0.6237, 0.6231 and 0.6229 m are within a
+    # millimetre of each other: fewer top lanes wins over a lower minFDE and one missed window
+    # fewer, and at equal top_k fewer mean-shift steps (16 lanes, 3 steps over 4); a minFDE a
+    # millimetre or more lower beats them all.
+    rows = [row(24, 1.0, 0.6231, 0.0500, steps=3), row(16, 1.0, 0.6237, 0.0503, steps=3),
+            row(16, 1.0, 0.6229, 0.0510, steps=4), row(12, 1.0, 0.6240, 0.0490, steps=3)]
     rc, out = run(tmp_path, capsys, rows)
-    assert rc == 0 and out == ["0", "16", "1.0", "3"]
-    rc, out = run(tmp_path, capsys, rows + [row(24, 1.0, 0.6224, 0.0520, steps=4)])
+    assert rc == 0 and out == ["0", "16", "1.0", "3"]  # 12 lanes: 1.1 mm above the best, not level
+    rc, out = run(tmp_path, capsys, rows + [row(24, 1.0, 0.6218, 0.0520, steps=4)])
     assert rc == 0 and out == ["0", "24", "1.0", "4"]
+    # within a millimetre, at equal cost: the lower MR6
+    rc, out = run(tmp_path, capsys, [row(16, 1.2, 0.6231, 0.0300), row(16, 1.0, 0.6235, 0.0200)])
+    assert rc == 0 and out == ["0", "16", "1.0", "0"]
 
 
 def test_no_row_within_the_target_takes_the_lowest_fde(tmp_path, capsys):
