@@ -32,7 +32,8 @@ from gohome_training.predict import BaselineBackend, CppBackend, TorchBackend
 ROOT = Path(__file__).resolve().parents[1]
 # The models the bundled one replaced, newest first: rows beside it in the tables.
 PREVIOUS_MODELS = [ROOT / "models" / "previous" / n for n in
-                   ("gohome_interaction10_laneframe.safetensors", "gohome_interaction10_target.safetensors",
+                   ("gohome_interaction10_sublanes_ep20.safetensors", "gohome_interaction10_laneframe.safetensors",
+                    "gohome_interaction10_target.safetensors",
                     "gohome_interaction_ep0.safetensors")]
 
 

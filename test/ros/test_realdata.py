@@ -43,13 +43,14 @@ from gohome.msg import PredictionArray  # noqa: E402
 PLAYER = "/scenario_player"
 # Bounds of the network (mean minADE / minFDE over K = 6 modes, 3 s horizon) on the slice
 # 144 .. 164 s, about 1.5x the values of the model bundled now (stage 2 with wide lanelets split,
-# models/runs/interaction10_sublanes epoch 20, 2026-12-25): minADE 0.163 m, minFDE 0.386 m over
-# n = 959 predictions (lockstep: the same on every run). The stage-1 lane-frame model bundled
-# before it measured 0.166 / 0.387 m, the target-frame model 0.176 / 0.456 m, its first stage's
-# end 0.187 / 0.498 m, the EP0-only model 0.460 / 1.001 m; constant velocity on the same
-# predictions: ADE 1.406 m, FDE 3.811 m. A worse model fails here and must be reviewed (then
-# measure again and move the bounds). For comparison, docs/results.md on the whole EP0 validation
-# range (one window every 10 steps, n = 148): minADE 0.18 m, minFDE 0.46 m; constant velocity FDE 3.7 m.
+# models/runs/interaction10_sublanes after its 40 epochs, 2026-12-25): minADE 0.160 m, minFDE
+# 0.371 m over n = 959 predictions (lockstep: the same on every run). Its epoch 20, bundled
+# before, measured 0.163 / 0.386 m, the stage-1 lane-frame model 0.166 / 0.387 m, the
+# target-frame model 0.176 / 0.456 m, its first stage's end 0.187 / 0.498 m, the EP0-only model
+# 0.460 / 1.001 m; constant velocity on the same predictions: ADE 1.406 m, FDE 3.811 m. A worse
+# model fails here and must be reviewed (then measure again and move the bounds). For comparison,
+# docs/results.md on the whole EP0 validation range (one window every 10 steps, n = 148): minADE
+# 0.18 m, minFDE 0.44 m; constant velocity FDE 3.7 m.
 NETWORK_MEAN_MIN_ADE = 0.25
 NETWORK_MEAN_MIN_FDE = 0.58
 MIN_PREDICTIONS = 800      # with a full history and future; measured 959

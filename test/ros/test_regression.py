@@ -56,12 +56,12 @@ FIRST_POINT = 1.0    # measured 0.25 m; m between the first predicted point and 
 # Bounds of the bundled model (minADE/minFDE over its K = 6 modes) on this synthetic scene; they
 # hold whatever the golden file says. The synthetic traffic keeps its speed through intersections
 # and never yields, which real drivers do. The bundled model (stage 2 with wide lanelets split,
-# models/runs/interaction10_sublanes epoch 20, 2026-12-25; sha256 in the golden file) measures
-# minADE 0.900 m, minFDE 1.573 m over 308 predictions (lockstep: the same), worse here than the
-# physics fallback (0.48 / 0.93 m) and than the stage-1 model bundled before it (0.793 / 1.226 m),
-# while on real validation traffic it is far better (docs/results.md: 0.484 m minFDE6 pooled,
-# against 0.629 m); the target-frame model before those measured 1.114 / 2.343 m. The bounds,
-# about 1.4 x the measurement, stay far under what a wrong frame or a stale history gives (tens of
+# models/runs/interaction10_sublanes after its 40 epochs, 2026-12-25; sha256 in the golden file)
+# measures minADE 0.868 m, minFDE 1.437 m over 308 predictions (lockstep: the same; its epoch 20,
+# bundled before, 0.900 / 1.573 m), worse here than the physics fallback (0.48 / 0.93 m) and than
+# the stage-1 model (0.793 / 1.226 m), while on real validation traffic it is far better
+# (docs/results.md: 0.464 m minFDE6 pooled, against 0.629 m); the target-frame model before those
+# measured 1.114 / 2.343 m. The bounds, about 1.4 to 1.5 x the measurement, stay far under what a wrong frame or a stale history gives (tens of
 # metres). A new model that is worse fails here: review it, then move the bounds with the new
 # measurement (scripts/record_golden.sh prints it).
 NETWORK_MEAN_MIN_ADE = 1.25
