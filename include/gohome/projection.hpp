@@ -16,6 +16,9 @@ class SparseImage {
   // Cells with pixel -1 (or any index outside [0, num_pixels)) are dropped. May be called several
   // times before finalize_mean().
   void scatter_add(const int32_t* pixel, const float* values, int n, int stride);
+  // The same, and cell_slot[i] = the slot of cell i's pixel (-1 for a dropped cell), so that later
+  // passes over the cells read their pixel's row without looking the pixel up again.
+  void scatter_add(const int32_t* pixel, const float* values, int n, int stride, int32_t* cell_slot);
   // Divides every touched pixel by its count and sorts touched() ascending. Once per reset().
   void finalize_mean();
   // For each cell: copies its pixel's channels to out[i*stride ..]; zeros for pixel -1.
@@ -37,6 +40,7 @@ class SparseImage {
   const float* slot_data(int s) const { return &data_[static_cast<size_t>(s) * channels_]; }
   float* slot_data(int s) { return &data_[static_cast<size_t>(s) * channels_]; }
   float slot_count(int s) const { return count_[s]; }
+  int slot_pixel(int s) const { return slot_pixel_[s]; }  // the pixel of slot s
 
  private:
   int num_pixels_ = 0, channels_ = 0;
@@ -47,6 +51,7 @@ class SparseImage {
   std::vector<uint64_t> bits_;   // one bit per pixel, set while touched and not finalized
   std::vector<float> zeros_;     // (channels) what an untouched pixel reads
   std::vector<int> touched_;
+  std::vector<int> slot_pixel_;  // (num_slots) first-touch order, kept when touched_ is sorted
 };
 
 }  // namespace gohome

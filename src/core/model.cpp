@@ -11,6 +11,7 @@
 #include <type_traits>
 
 #include "gohome/errors.hpp"
+#include "gohome/kernels/cell_head.hpp"
 #include "gohome/layers.hpp"
 #include "gohome/projection.hpp"
 
@@ -44,6 +45,9 @@ struct Model::Impl {
   nn::Linear lane_join;
   // Packed once for the product kernel (layers.hpp, PackedMatrix); each Linear packs its own.
   nn::PackedMatrix ego_lanes_packed;  // ego2lanes.weight[:, :C]
+  // cell_hidden, cell_out and the sigmoid in one kernel (kernels/cell_head.hpp); empty where the
+  // config's sizes do not fit it, and heatmap() then runs them as three layers.
+  kernels::CellHeadWeights cell_head;
   HeatmapGeometry geometry;
 };
 
@@ -64,6 +68,8 @@ struct Workspace::Scratch {
   RowMatrixXf pixel_in;     // (top_k*h*w, Rc+1): [mean R_features, count] per touched pixel
   RowMatrixXf cell_in;      // (top_k*h*w, 2Rc+6)
   RowMatrixXf cell_hidden;  // (top_k*h*w, cell_hidden)
+  std::vector<int32_t> cell_slot;  // (top_k*h*w) the image slot of each cell's pixel, -1 none
+  std::vector<float> slot_prob;    // (top_k*h*w) sum of the cell probabilities per image slot
   SparseImage image;        // Rc channels
 };
 
@@ -104,6 +110,8 @@ void prepare(const ModelConfig& cfg, Workspace& ws) {
   s.pixel_in.resize(cells, Rc + 1);
   s.cell_in.resize(cells, 2 * Rc + kCellGeomDim);
   s.cell_hidden.resize(cells, cfg.cell_hidden);
+  s.cell_slot.resize(cells);
+  s.slot_prob.resize(cells);
   s.image.reset(cfg.heatmap_pixels(), Rc);
 }
 
@@ -161,7 +169,10 @@ Model::Model(const WeightsFile& file) : cfg_(file.config()) {
   impl->raster_long = nn::Linear::load(t, "raster_long", cfg_.raster_rows() * Rc, C);
   impl->raster_lat = nn::Linear::load(t, "raster_lat", cfg_.raster_cols() * Rc, C);
   impl->image_proj = nn::Linear::load(t, "image_proj", Rc, Rc + 1);
-  impl->cell_hidden = nn::Linear::load(t, "cell_hidden", cfg_.cell_hidden, 2 * Rc + kCellGeomDim);
+  const bool cell_kernel = kernels::CellHeadWeights::fits(cfg_.cell_hidden, kernels::panel_width()) &&
+                           Rc <= kernels::kCellHeadMaxFeatDim;
+  impl->cell_hidden = nn::Linear::load(t, "cell_hidden", cfg_.cell_hidden, 2 * Rc + kCellGeomDim, true,
+                                       /*pack=*/!cell_kernel);
   impl->cell_out = nn::Linear::load(t, "cell_out", 1, cfg_.cell_hidden);
   impl->traj_mlp[0] = nn::Linear::load(t, "traj_mlp.0", cfg_.mlp_hidden,
                                        kTargetStepDim * cfg_.hist_steps + 2, true, /*pack=*/false);
@@ -169,6 +180,10 @@ Model::Model(const WeightsFile& file) : cfg_(file.config()) {
   impl->traj_mlp[2] = nn::Linear::load(t, "traj_mlp.2", 2 * cfg_.future_steps, cfg_.mlp_hidden, true, false);
   impl->ego_lanes_packed = nn::PackedMatrix(impl->ego2lanes.weight.leftCols(C));
   impl->geometry = HeatmapGeometry::from_config(cfg_);
+  if (cell_kernel)
+    impl->cell_head = kernels::CellHeadWeights(impl->cell_hidden.weight.data(), impl->cell_hidden.bias.data(),
+                                               impl->cell_out.weight.data(), impl->cell_out.bias(0),
+                                               cfg_.cell_hidden, 2 * Rc + kCellGeomDim);
   impl_ = std::move(impl);
 }
 
@@ -312,7 +327,7 @@ namespace {
 // Step 10 of heatmap(): Rf[i, a, b] = ReLU(long_i[a] + lat_i[b]) for the k top lanes, written to
 // cell_feats and to the first Rc columns of the cell head's input at once. Rc = 8 (the default)
 // as a compile-time width so that the channel loop is one vector operation.
-template <int kFixedRc>
+template <int kFixedRc, bool kToCellIn>
 void raster_features(const RowMatrixXf& rlong, const RowMatrixXf& rlat, int k, int h, int w, int Rc,
                      RowMatrixXf& cell_feats, RowMatrixXf& cell_in) {
   const int rc = kFixedRc ? kFixedRc : Rc;
@@ -324,21 +339,26 @@ void raster_features(const RowMatrixXf& rlong, const RowMatrixXf& rlat, int k, i
       for (int b = 0; b < w; ++b) {
         const int cell = i * hw + a * w + b;
         float* feat = &cell_feats(cell, 0);
-        float* in = &cell_in(cell, 0);
-        for (int c = 0; c < rc; ++c) in[c] = feat[c] = std::max(0.0f, lon[c] + lat[b * rc + c]);
+        if constexpr (kToCellIn) {
+          float* in = &cell_in(cell, 0);
+          for (int c = 0; c < rc; ++c) in[c] = feat[c] = std::max(0.0f, lon[c] + lat[b * rc + c]);
+        } else {
+          for (int c = 0; c < rc; ++c) feat[c] = std::max(0.0f, lon[c] + lat[b * rc + c]);
+        }
       }
     }
   }
 }
 
 // Step 11: the image connection. The mean R_features of each pixel and its cell count go through
-// image_proj and ReLU (I2), which is gathered back to columns [Rc, 2Rc) of each cell's row of
-// cell_in. s.image keeps the pixels' cell counts and touched list for step 13.
+// image_proj and ReLU (I2). Without cell_slot, I2 is gathered back to columns [Rc, 2Rc) of each
+// cell's row of cell_in; with it, I2 stays in the image's slots and cell_slot[i] names cell i's.
+// s.image keeps the pixels' cell counts and touched list for step 13.
 void image_connection(const int32_t* pixel, int n, int image_pixels, int Rc, const nn::Linear& proj,
-                      const RowMatrixXf& cell_feats, Workspace::Scratch& s) {
+                      const RowMatrixXf& cell_feats, Workspace::Scratch& s, int32_t* cell_slot = nullptr) {
   using ConstRcVec = Eigen::Map<const Eigen::RowVectorXf>;
   s.image.reset(image_pixels, Rc);
-  s.image.scatter_add(pixel, cell_feats.data(), n, Rc);
+  s.image.scatter_add(pixel, cell_feats.data(), n, Rc, cell_slot);
   s.image.finalize_mean();
   // Pixel rows in the image's slot order: its storage is contiguous in that order.
   const int T = s.image.num_slots();
@@ -349,7 +369,7 @@ void image_connection(const int32_t* pixel, int n, int image_pixels, int Rc, con
   // I2 replaces the means in the image's storage (slot-major rows of Rc).
   Eigen::Map<RowMatrixXf> image_rows(s.image.slot_data(0), T, Rc);
   proj.apply(s.pixel_in.topRows(T), image_rows, /*relu=*/true);
-  s.image.gather(pixel, n, s.cell_in.data() + Rc, static_cast<int>(s.cell_in.cols()));
+  if (!cell_slot) s.image.gather(pixel, n, s.cell_in.data() + Rc, static_cast<int>(s.cell_in.cols()));
 }
 
 // Step 13: the heatmap is the mean cell probability per pixel, over the cells and pixels of
@@ -361,6 +381,20 @@ void mean_per_pixel(const int32_t* pixel, int n, const RowMatrixXf& cell_prob, c
     if (pixel[i] >= 0) values[pixel[i]] += cell_prob(i, 0);
   const auto& touched = image.touched();  // ascending
   for (int p : touched) values[p] *= 1.0f / image.count(p);
+  heatmap.support.assign(touched.begin(), touched.end());
+}
+
+// Step 13 from the cells' slots (the cell-head kernel's path): the sums gather per slot, in cell
+// order as above, and each touched pixel is written once.
+void mean_per_slot(const int32_t* cell_slot, int n, const RowMatrixXf& cell_prob, const SparseImage& image,
+                   std::vector<float>& slot_prob, Heatmap& heatmap) {
+  const int T = image.num_slots();
+  std::fill_n(slot_prob.begin(), T, 0.0f);
+  for (int i = 0; i < n; ++i)
+    if (cell_slot[i] >= 0) slot_prob[cell_slot[i]] += cell_prob(i, 0);
+  float* values = heatmap.values.data();
+  for (int t = 0; t < T; ++t) values[image.slot_pixel(t)] = slot_prob[t] * (1.0f / image.slot_count(t));
+  const auto& touched = image.touched();  // ascending
   heatmap.support.assign(touched.begin(), touched.end());
 }
 
@@ -389,14 +423,32 @@ void Model::heatmap(const RasterCells& cells, Workspace& ws) const {
   auto rlat = s.raster_lat.topRows(k);
   m.raster_long.apply(top_enc, rlong);
   m.raster_lat.apply(top_enc, rlat);
+  const int32_t* pixel = cells.pixel.data();
+  const int image_pixels = m.geometry.rows * m.geometry.cols;
+  if (!m.cell_head.empty()) {
+    // 10-13 with the cell-head kernel: each cell's pixel is looked up once (its slot), and the
+    // head's input and hidden rows never leave the registers.
+    if (Rc == 8)
+      raster_features<8, false>(s.raster_long, s.raster_lat, k, h, w, Rc, ws.cell_feats, s.cell_in);
+    else
+      raster_features<0, false>(s.raster_long, s.raster_lat, k, h, w, Rc, ws.cell_feats, s.cell_in);
+    int32_t* slot = s.cell_slot.data();
+    image_connection(pixel, n, image_pixels, Rc, m.image_proj, ws.cell_feats, s, slot);
+    const kernels::CellHeadArgs args{ws.cell_feats.data(), Rc, cells.geom.data(), cells.geom.cols(),
+                                     slot, s.image.slot_data(0), Rc, m.cell_head.data(),
+                                     m.cell_head.hidden_padded(), m.cell_head.b_out(), ws.cell_prob.data(),
+                                     n, Rc, kCellGeomDim};
+    kernels::cell_head(m.cell_head, args);
+    mean_per_slot(slot, n, ws.cell_prob, s.image, s.slot_prob, ws.heatmap);
+    return;
+  }
   if (Rc == 8)
-    raster_features<8>(s.raster_long, s.raster_lat, k, h, w, Rc, ws.cell_feats, s.cell_in);
+    raster_features<8, true>(s.raster_long, s.raster_lat, k, h, w, Rc, ws.cell_feats, s.cell_in);
   else
-    raster_features<0>(s.raster_long, s.raster_lat, k, h, w, Rc, ws.cell_feats, s.cell_in);
+    raster_features<0, true>(s.raster_long, s.raster_lat, k, h, w, Rc, ws.cell_feats, s.cell_in);
 
   // 11. image connection
-  const int32_t* pixel = cells.pixel.data();
-  image_connection(pixel, n, m.geometry.rows * m.geometry.cols, Rc, m.image_proj, ws.cell_feats, s);
+  image_connection(pixel, n, image_pixels, Rc, m.image_proj, ws.cell_feats, s);
 
   // 12. cell head on [Rf, I2 at the cell's pixel, cell_geom]
   auto cell_in = s.cell_in.topRows(n);

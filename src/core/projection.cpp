@@ -30,6 +30,8 @@ void SparseImage::reset(int num_pixels, int channels) {
     zeros_.assign(channels, 0.0f);
     touched_.clear();
     touched_.reserve(num_pixels);  // every pixel at most once: no growth later
+    slot_pixel_.clear();
+    slot_pixel_.reserve(num_pixels);
     finalized_ = false;
     return;
   }
@@ -40,6 +42,7 @@ void SparseImage::reset(int num_pixels, int channels) {
   std::fill_n(data_.begin(), touched_.size() * channels_, 0.0f);
   std::fill_n(count_.begin(), touched_.size(), 0.0f);
   touched_.clear();
+  slot_pixel_.clear();
   finalized_ = false;
 }
 
@@ -50,17 +53,27 @@ float* SparseImage::at(int p) {
 }
 
 void SparseImage::scatter_add(const int32_t* pixel, const float* values, int n, int stride) {
+  scatter_add(pixel, values, n, stride, nullptr);
+}
+
+void SparseImage::scatter_add(const int32_t* pixel, const float* values, int n, int stride,
+                              int32_t* cell_slot) {
   with_channels(channels_, [&](auto fixed) {
     const int channels = fixed() ? fixed() : channels_;
     for (int i = 0; i < n; ++i) {
       const int p = pixel[i];
-      if (p < 0 || p >= num_pixels_) continue;
+      if (p < 0 || p >= num_pixels_) {
+        if (cell_slot) cell_slot[i] = -1;
+        continue;
+      }
       int s = slot_[p];
       if (s < 0) {
         s = slot_[p] = static_cast<int>(touched_.size());
         touched_.push_back(p);
+        slot_pixel_.push_back(p);
         bits_[p >> 6] |= uint64_t{1} << (p & 63);
       }
+      if (cell_slot) cell_slot[i] = s;
       count_[s] += 1.0f;
       float* dst = slot_data(s);
       const float* src = values + static_cast<size_t>(i) * stride;

@@ -13,6 +13,8 @@
 
 #include "gohome/errors.hpp"
 #include "gohome/featurizer.hpp"
+#include "gohome/kernels/cell_head.hpp"
+#include "gohome/kernels/gemm.hpp"
 #include "gohome/lane_graph.hpp"
 #include "gohome/model.hpp"
 
@@ -120,7 +122,7 @@ struct Fixture {
   std::vector<Agent> agents;
   std::unique_ptr<Featurizer> featurizer;
   std::unique_ptr<Model> model;
-  explicit Fixture(unsigned seed = 3) {
+  explicit Fixture(unsigned seed = 3, ModelConfig config = ModelConfig{}) : cfg(std::move(config)) {
     graph = LaneGraph::build(road_lanelets(), cfg);
     agents = road_agents(10);
     featurizer = std::make_unique<Featurizer>(cfg);
@@ -221,6 +223,7 @@ struct RasterCase {
 };
 RasterCase raster_case(const Fixture& fx) {
   RasterCase rc{fx.features(3), Workspace{}, WeightsFile::from_tensors(fx.cfg, Model::random_tensors(fx.cfg, 3))};
+  EXPECT_EQ(fx.cfg.cell_hidden, rc.wf.config().cell_hidden);
   fx.forward(rc.f, rc.ws);
   return rc;
 }
@@ -244,8 +247,7 @@ TEST(Model, LaneScoresAndRasterFeaturesMatchScalarReference) {
 }
 
 // Steps 11-13 recomputed from the reference Rf with scalar loops and std::map pixel accumulation.
-TEST(Model, ImageConnectionCellHeadAndHeatmapMatchScalarReference) {
-  const Fixture& fx = fixture();
+void check_image_connection_cell_head_and_heatmap(const Fixture& fx) {
   const ModelConfig& cfg = fx.cfg;
   const RasterCase rc = raster_case(fx);
   const Workspace& ws = rc.ws;  // the features are not read here
@@ -315,6 +317,21 @@ TEST(Model, ImageConnectionCellHeadAndHeatmapMatchScalarReference) {
   }
   EXPECT_NEAR(total, support_total, 1e-6 * total);  // zero outside the support
   EXPECT_EQ(static_cast<int>(ws.heatmap.values.size()), cfg.heatmap_pixels());
+}
+
+// The default config's cell head runs in the cell-head kernel (kernels/cell_head.hpp).
+TEST(Model, ImageConnectionCellHeadAndHeatmapMatchScalarReference) {
+  ASSERT_TRUE(kernels::CellHeadWeights::fits(ModelConfig{}.cell_hidden, kernels::panel_width()));
+  check_image_connection_cell_head_and_heatmap(fixture());
+}
+
+// A cell head too wide for the kernel's registers runs as the three layers; same results.
+TEST(Model, WideCellHeadTakesTheLayerPathWithTheSameResults) {
+  ModelConfig cfg;
+  cfg.cell_hidden = kernels::CellHeadWeights::kMaxVectors * 16 + 3;
+  ASSERT_FALSE(kernels::CellHeadWeights::fits(cfg.cell_hidden, kernels::panel_width()));
+  const Fixture wide(3, cfg);
+  check_image_connection_cell_head_and_heatmap(wide);
 }
 
 TEST(Model, DeterministicAndSeedDependent) {

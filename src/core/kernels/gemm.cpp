@@ -1,5 +1,6 @@
 // Kernel choice and weight packing. The choice is made once: PackedMatrix layouts depend on it.
 #include "gohome/kernels/gemm.hpp"
+#include "gohome/kernels/cell_head.hpp"
 #include "gohome/kernels/gates.hpp"
 
 #include <cstdlib>
@@ -114,6 +115,49 @@ void gemm(const float* a, std::ptrdiff_t lda, std::ptrdiff_t m, const PackedMatr
     case Isa::Avx512: gemm_avx512(g); break;
     case Isa::Avx2Fma: gemm_avx2(g); break;
     default: gemm_generic(g); break;
+  }
+}
+
+CellHeadWeights::CellHeadWeights(const float* w_hidden, const float* b_hidden, const float* w_out,
+                                 float b_out, int hidden, int in, int width)
+    : hidden_(hidden), in_(in), width_(width > 0 ? width : panel_width()), b_out_(b_out) {
+  if (width_ != 4 && width_ != 8 && width_ != 16)
+    throw ConfigError("CellHeadWeights: width " + std::to_string(width_) + " is not 4, 8 or 16");
+  if (!fits(hidden_, width_) || in_ < 1)
+    throw ConfigError("CellHeadWeights: " + std::to_string(hidden_) + " hidden units, " +
+                      std::to_string(in_) + " inputs: the kernels take 1 to " +
+                      std::to_string(kMaxVectors * width_) + " hidden units and at least one input");
+  padded_ = (hidden_ + width_ - 1) / width_ * width_;
+  const size_t count = static_cast<size_t>(in_ + 2) * padded_;
+  constexpr std::align_val_t kAlign{64};
+  float* data = static_cast<float*>(::operator new[](count * sizeof(float), kAlign));
+  std::shared_ptr<const float> owner(data, [](const float* p) {
+    ::operator delete[](const_cast<float*>(p), std::align_val_t{64});
+  });
+  for (size_t i = 0; i < count; ++i) data[i] = 0.0f;
+  for (int o = 0; o < hidden_; ++o) {
+    for (int j = 0; j < in_; ++j) data[static_cast<size_t>(j) * padded_ + o] = w_hidden[o * in_ + j];
+    data[static_cast<size_t>(in_) * padded_ + o] = b_hidden[o];
+    data[static_cast<size_t>(in_ + 1) * padded_ + o] = w_out[o];
+  }
+  storage_ = std::move(owner);
+}
+
+void cell_head(const CellHeadWeights& w, const CellHeadArgs& args) {
+  if (args.n <= 0) return;
+  const Isa isa = active_isa();
+  if (w.empty() || w.width() != width_of(isa) || args.weights != w.data() ||
+      args.hidden_padded != w.hidden_padded() || 2 * args.feat_dim + args.geom_dim != w.in() ||
+      args.feat_dim < 0 || args.feat_dim > kCellHeadMaxFeatDim || args.geom_dim < 0)
+    throw ConfigError("cell_head: weights packed for width " + std::to_string(w.width()) + ", " +
+                      std::to_string(w.in()) + " inputs; the " + isa_name(isa) + " kernel reads width " +
+                      std::to_string(width_of(isa)) + ", " + std::to_string(args.feat_dim) +
+                      " + " + std::to_string(args.feat_dim) + " + " + std::to_string(args.geom_dim) +
+                      " inputs (feature rows of at most " + std::to_string(kCellHeadMaxFeatDim) + ")");
+  switch (isa) {
+    case Isa::Avx512: cell_head_avx512(args); break;
+    case Isa::Avx2Fma: cell_head_avx2(args); break;
+    default: cell_head_generic(args); break;
   }
 }
 

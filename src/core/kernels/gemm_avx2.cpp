@@ -1,5 +1,6 @@
 // The AVX2+FMA kernel (8 floats per panel). Built with -mavx2 -mfma for this file only; called
 // only where the CPU has both (gemm.cpp).
+#include "gohome/kernels/cell_head.hpp"
 #include "gohome/kernels/gates.hpp"
 #include "gohome/kernels/gemm.hpp"
 
@@ -36,6 +37,9 @@ struct Simd {
 #define GOHOME_GATES_ENTRY gru_gates_avx2
 #include "gates.inc"
 
+#define GOHOME_CELL_HEAD_ENTRY cell_head_avx2
+#include "cell_head.inc"
+
 #else
 #include "gohome/errors.hpp"
 void gohome::kernels::gemm_avx2(const GemmArgs&) {
@@ -43,5 +47,8 @@ void gohome::kernels::gemm_avx2(const GemmArgs&) {
 }
 void gohome::kernels::gru_gates_avx2(const GruGatesArgs&) {
   throw ConfigError("gru_gates_avx2: not built for this architecture");
+}
+void gohome::kernels::cell_head_avx2(const CellHeadArgs&) {
+  throw ConfigError("cell_head_avx2: not built for this architecture");
 }
 #endif

@@ -1,5 +1,6 @@
 // The AVX-512 kernel (16 floats per panel). Built with -mavx512f -mavx512dq -mfma for this file
 // only; called only where the CPU has them (gemm.cpp).
+#include "gohome/kernels/cell_head.hpp"
 #include "gohome/kernels/gates.hpp"
 #include "gohome/kernels/gemm.hpp"
 
@@ -34,6 +35,9 @@ struct Simd {
 #define GOHOME_GATES_ENTRY gru_gates_avx512
 #include "gates.inc"
 
+#define GOHOME_CELL_HEAD_ENTRY cell_head_avx512
+#include "cell_head.inc"
+
 #else
 #include "gohome/errors.hpp"
 void gohome::kernels::gemm_avx512(const GemmArgs&) {
@@ -41,5 +45,8 @@ void gohome::kernels::gemm_avx512(const GemmArgs&) {
 }
 void gohome::kernels::gru_gates_avx512(const GruGatesArgs&) {
   throw ConfigError("gru_gates_avx512: not built for this architecture");
+}
+void gohome::kernels::cell_head_avx512(const CellHeadArgs&) {
+  throw ConfigError("cell_head_avx512: not built for this architecture");
 }
 #endif

@@ -2,6 +2,7 @@
 // NEON on ARM), built with the baseline flags only.
 #include <cstring>
 
+#include "gohome/kernels/cell_head.hpp"
 #include "gohome/kernels/gates.hpp"
 #include "gohome/kernels/gemm.hpp"
 
@@ -30,3 +31,6 @@ struct Simd {
 #define GOHOME_GATES_WIDTH 4
 #define GOHOME_GATES_ENTRY gru_gates_generic
 #include "gates.inc"
+
+#define GOHOME_CELL_HEAD_ENTRY cell_head_generic
+#include "cell_head.inc"
