@@ -16,6 +16,22 @@ void with_channels(int channels, F&& f) {
     default: f(std::integral_constant<int, 0>{}); break;
   }
 }
+// dst[0, n) += src[0, n); the values never overlap the image's storage. A fixed count of channels
+// adds as one vector instead of one float at a time.
+template <int kFixed>
+inline void add_channels(float* __restrict dst, const float* __restrict src, int n) {
+  if constexpr (kFixed > 0) {
+    // One vector of the compiler's extension: GCC's SLP pass leaves the unrolled loop scalar here.
+    typedef float Row __attribute__((vector_size(kFixed * sizeof(float))));
+    Row a, b;
+    __builtin_memcpy(&a, dst, sizeof a);
+    __builtin_memcpy(&b, src, sizeof b);
+    a += b;
+    __builtin_memcpy(dst, &a, sizeof a);
+  } else {
+    for (int c = 0; c < n; ++c) dst[c] += src[c];
+  }
+}
 }  // namespace
 
 void SparseImage::reset(int num_pixels, int channels) {
@@ -75,9 +91,7 @@ void SparseImage::scatter_add(const int32_t* pixel, const float* values, int n, 
       }
       if (cell_slot) cell_slot[i] = s;
       count_[s] += 1.0f;
-      float* dst = slot_data(s);
-      const float* src = values + static_cast<size_t>(i) * stride;
-      for (int c = 0; c < channels; ++c) dst[c] += src[c];
+      add_channels<fixed()>(slot_data(s), values + static_cast<size_t>(i) * stride, channels);
     }
   });
 }
