@@ -147,9 +147,14 @@ int GreedySampler::load_candidates(const Heatmap& heatmap) {
   }
   // First scores from row prefix sums over the candidates' column range of each row: two
   // lookups per disk row instead of a sum over its span. Mass lies only on candidates, so the
-  // sums are those of disk_score().
-  for (int s = 0; s < n; ++s) {
-    const int r = cand_pixel_[s] / cols, c = cand_pixel_[s] % cols;
+  // sums are those of disk_score(). The candidates ascend, so their rows are followed as they go
+  // (no integer division per candidate: it cost more than the rest of a candidate's work).
+  for (int s = 0, r = 0, row_start = 0; s < n; ++s) {
+    while (cand_pixel_[s] >= row_start + cols) {
+      ++r;
+      row_start += cols;
+    }
+    const int c = cand_pixel_[s] - row_start;
     row_lo_[r] = std::min(row_lo_[r], c);
     row_hi_[r] = std::max(row_hi_[r], c);
   }
@@ -161,8 +166,13 @@ int GreedySampler::load_candidates(const Heatmap& heatmap) {
     line[row_lo_[r]] = 0;
     for (int c = row_lo_[r]; c <= row_hi_[r]; ++c) line[c + 1] = acc += mass[c];
   }
-  for (int s = 0; s < n; ++s)
-    score_[s] = prefix_disk_score(cand_pixel_[s] / cols, cand_pixel_[s] % cols);
+  for (int s = 0, r = 0, row_start = 0; s < n; ++s) {
+    while (cand_pixel_[s] >= row_start + cols) {
+      ++r;
+      row_start += cols;
+    }
+    score_[s] = prefix_disk_score(r, cand_pixel_[s] - row_start);
+  }
   for (int r = 0; r < g.rows; ++r) {
     row_lo_[r] = cols;
     row_hi_[r] = -1;
