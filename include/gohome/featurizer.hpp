@@ -38,7 +38,7 @@ struct Features {
   struct Scratch {
     std::vector<int> candidates;                  // pieces near the target
     std::vector<std::pair<double, int>> ranked;   // (distance, index), bounded heap
-    std::vector<std::pair<int, int>> slot_of;     // (piece, lane slot), sorted by piece
+    std::vector<int> lane_of_piece;               // (pieces) a piece's lane slot, -1 if not kept
   } scratch;
 };
 

@@ -114,7 +114,7 @@ void reserve_features(const ModelConfig& cfg, const LaneGraph& graph, Features& 
   if (out.target_hist.size() != Th * kTargetStepDim) out.target_hist.resize(Th * kTargetStepDim);
   const size_t max_ranked = static_cast<size_t>(std::max(cfg.max_lanes, cfg.max_agents));
   if (out.scratch.ranked.capacity() < max_ranked) out.scratch.ranked.reserve(max_ranked);
-  if (out.scratch.slot_of.capacity() < static_cast<size_t>(cfg.max_lanes)) out.scratch.slot_of.reserve(cfg.max_lanes);
+  if (out.scratch.lane_of_piece.size() < graph.pieces().size()) out.scratch.lane_of_piece.resize(graph.pieces().size(), -1);
   if (out.scratch.candidates.capacity() < graph.pieces().size()) out.scratch.candidates.reserve(graph.pieces().size());
   if (out.lane_piece.capacity() < static_cast<size_t>(cfg.max_lanes)) out.lane_piece.reserve(cfg.max_lanes);
   if (out.agent_ids.capacity() < static_cast<size_t>(cfg.max_agents)) out.agent_ids.reserve(cfg.max_agents);
@@ -185,19 +185,19 @@ void select_lanes(const ModelConfig& cfg, const LaneGraph& graph, const TargetFr
 
 // Relations between the kept lanes: the graph's piece relations whose both ends were kept.
 void lane_relations(const LaneGraph& graph, Features& out) {
-  auto& slot_of = out.scratch.slot_of;  // (piece, lane slot), sorted by piece
-  slot_of.clear();
-  for (int l = 0; l < out.num_lanes; ++l) slot_of.emplace_back(out.lane_piece[l], l);
-  std::sort(slot_of.begin(), slot_of.end());
+  // A table over the map's pieces (all -1 between calls) instead of a search per relation.
+  auto& lane_of = out.scratch.lane_of_piece;
+  for (int l = 0; l < out.num_lanes; ++l) lane_of[out.lane_piece[l]] = l;
   for (int r = 0; r < kNumRelations; ++r) {
     auto& pairs = out.relations[r];
     pairs.clear();
     for (int dst = 0; dst < out.num_lanes; ++dst)
       for (int src_piece : graph.pieces()[out.lane_piece[dst]].relations[r]) {
-        const auto it = std::lower_bound(slot_of.begin(), slot_of.end(), std::make_pair(src_piece, -1));
-        if (it != slot_of.end() && it->first == src_piece) pairs.emplace_back(dst, it->second);
+        const int src = lane_of[src_piece];
+        if (src >= 0) pairs.emplace_back(dst, src);
       }
   }
+  for (int l = 0; l < out.num_lanes; ++l) lane_of[out.lane_piece[l]] = -1;
 }
 
 // One agent's history, sampled at t_now - (Th-1-k) dt, as agent_feats row `slot`.

@@ -20,14 +20,6 @@ bool HeatmapGeometry::operator==(const HeatmapGeometry& o) const {
          origin_x == o.origin_x && origin_y == o.origin_y;
 }
 
-int HeatmapGeometry::index(double x, double y) const {
-  const double fc = std::floor((x - origin_x) / resolution);
-  const double fr = std::floor((y - origin_y) / resolution);
-  // Written so that NaN fails every comparison and lands outside.
-  if (!(fc >= 0 && fc < cols && fr >= 0 && fr < rows)) return -1;
-  return static_cast<int>(fr) * cols + static_cast<int>(fc);
-}
-
 Vec2 HeatmapGeometry::center(int index) const {
   const int row = index / cols, col = index % cols;
   return Vec2(origin_x + (col + 0.5) * resolution, origin_y + (row + 0.5) * resolution);

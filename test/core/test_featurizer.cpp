@@ -188,6 +188,19 @@ TEST(Featurizer, RelationsOnHandMadeGraph) {
   EXPECT_EQ(f3.relations[gohome::kSucc], (Pairs{{0, 2}}));
   EXPECT_EQ(f3.relations[gohome::kLeft], (Pairs{{0, 1}}));
   EXPECT_EQ(f3.relations[gohome::kRight], (Pairs{{1, 0}}));
+
+  // The same Features reused across configs and graphs: nothing of the previous call leaks in
+  // (featurize keeps a piece -> lane table between calls, all -1 when it returns).
+  fz3.featurize(g, agents, 0, 1.0, f);
+  EXPECT_EQ(f.relations, f3.relations);
+  const LaneGraph g2 = LaneGraph::build({A, C}, cfg);  // 3 pieces: A0 A1 C0
+  fz.featurize(g2, agents, 0, 1.0, f);
+  ASSERT_EQ(f.lane_piece, (V{0, 1, 2}));
+  EXPECT_EQ(f.relations[gohome::kSucc], (Pairs{{0, 1}, {1, 2}}));
+  EXPECT_TRUE(f.relations[gohome::kLeft].empty());
+  fz.featurize(g, agents, 0, 1.0, f);
+  EXPECT_EQ(f.relations[gohome::kLeft], (Pairs{{0, 1}, {0, 3}, {2, 3}, {2, 5}}));
+  EXPECT_EQ(f.relations[gohome::kPred], (Pairs{{2, 0}, {3, 1}, {4, 2}, {5, 3}}));
 }
 
 TEST(Featurizer, HistoryInterpolationAndInvalidSteps) {

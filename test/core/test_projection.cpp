@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <new>
+#include <random>
 #include <set>
 
 #include "gohome/featurizer.hpp"
@@ -276,4 +277,41 @@ TEST(Heatmap, ResetClearsOnlyTheSupportAndKeepsTheBuffer) {
   EXPECT_FALSE(other == geo);
   hm.reset(other);
   EXPECT_EQ(hm.values.size(), 10u * 384);
+}
+
+// index() takes a product by the exact reciprocal for power-of-two resolutions: the pixel must be
+// the one of the plain formula, floor((x - origin) / resolution), for every input, including
+// points on and next to pixel edges, far outside, NaN and inf, and for other resolutions too.
+TEST(Projection, PixelIndexEqualsTheDivisionFormulaAtEveryResolution) {
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (const double res : {0.5, 0.25, 1.0, 2.0, 0.125, 0.3, 0.7, 1.5, 1e-3}) {
+    gohome::HeatmapGeometry g;
+    g.rows = 200;
+    g.cols = 300;
+    g.resolution = res;
+    g.origin_x = -0.5 * g.cols * res + 0.1 * res;
+    g.origin_y = -0.5 * g.rows * res - 0.37 * res;
+    const auto plain = [&](double x, double y) {
+      const double fc = std::floor((x - g.origin_x) / g.resolution);
+      const double fr = std::floor((y - g.origin_y) / g.resolution);
+      if (!(fc >= 0 && fc < g.cols && fr >= 0 && fr < g.rows)) return -1;
+      return static_cast<int>(fr) * g.cols + static_cast<int>(fc);
+    };
+    int inside = 0;
+    for (int i = 0; i < 20000; ++i) {
+      double x = u(rng) * 0.6 * g.cols * res, y = u(rng) * 0.6 * g.rows * res;
+      if (i % 4 == 1) x = g.origin_x + std::round(x / res) * res;  // on an edge
+      if (i % 4 == 2) y = std::nextafter(g.origin_y + std::round(y / res) * res, -1e9);  // just below one
+      if (i % 4 == 3) x = std::nextafter(g.origin_x + std::round(x / res) * res, -1e9);
+      const int got = g.index(x, y);
+      ASSERT_EQ(got, plain(x, y)) << "res " << res << " at (" << x << ", " << y << ")";
+      inside += got >= 0;
+    }
+    EXPECT_GT(inside, 5000) << res;  // most points inside: the test covers the image, not just -1
+    for (const double bad : {std::nan(""), double{INFINITY}, -double{INFINITY}, 1e300, -1e300}) {
+      EXPECT_EQ(g.index(bad, 0.0), -1);
+      EXPECT_EQ(g.index(0.0, bad), -1);
+    }
+  }
 }
