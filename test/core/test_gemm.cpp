@@ -3,6 +3,7 @@
 // strided output block. The dispatcher's choice follows the CPU and GOHOME_KERNEL.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -47,7 +48,8 @@ TEST(Gemm, EveryKernelOfThisCpuMatchesScalarLoops) {
     ++tested;
     std::mt19937 rng(11);
     for (const auto& [m, k, n] : {std::array<int, 3>{1, 1, 1}, {7, 5, 3}, {37, 64, 192},
-                                   {130, 129, 17}, {24, 128, 64}, {50, 22, 16}, {3, 70, 9}}) {
+                                   {130, 129, 17}, {24, 128, 64}, {50, 22, 16}, {3, 70, 9},
+                                   {10, 64, 384}, {118, 192, 64}, {13, 9, 8}, {29, 64, 64}, {61, 3, 40}}) {
       const std::vector<float> a = random_values(size_t(m) * k, rng), w = random_values(size_t(n) * k, rng),
                                bias = random_values(n, rng);
       const PackedMatrix packed(w.data(), n, k, k, kernel.width);
@@ -141,4 +143,30 @@ TEST(Gemm, RefusesWeightsPackedForAnotherKernel) {
   const PackedMatrix copy = mine;  // copies share the aligned panels
   EXPECT_EQ(copy.data(), mine.data());
   EXPECT_EQ(reinterpret_cast<uintptr_t>(mine.data()) % 64, 0u);
+}
+
+// A row's result depends on its own inputs only, not on the tile it falls in: the full tiles, the
+// short tile after them and the row blocks all run the same sums in the same order. So the rows of
+// every prefix of a product equal those of the whole product bit for bit.
+TEST(Gemm, RowsAreTheSameInEveryTileHeight) {
+  for (const Kernel& kernel : kKernels) {
+    if (!cpu_supports(kernel.isa)) continue;
+    std::mt19937 rng(3);
+    for (const auto& [k, n] : {std::array<int, 2>{64, 64}, {22, 16}, {9, 8}, {64, 384}, {40, 52}}) {
+      const int m_max = 61;
+      const std::vector<float> a = random_values(size_t(m_max) * k, rng), w = random_values(size_t(n) * k, rng),
+                               bias = random_values(n, rng);
+      const PackedMatrix packed(w.data(), n, k, k, kernel.width);
+      std::vector<float> whole(size_t(m_max) * n);
+      kernel.run(GemmArgs{a.data(), k, m_max, k, packed.data(), packed.panels(), bias.data(), whole.data(), n, n,
+                          false, true});
+      for (int m = 1; m < m_max; ++m) {
+        std::vector<float> part(size_t(m) * n);
+        kernel.run(GemmArgs{a.data(), k, m, k, packed.data(), packed.panels(), bias.data(), part.data(), n, n,
+                            false, true});
+        ASSERT_TRUE(std::equal(part.begin(), part.end(), whole.begin()))
+            << isa_name(kernel.isa) << " m=" << m << " k=" << k << " n=" << n;
+      }
+    }
+  }
 }

@@ -20,8 +20,9 @@ constexpr int rows_for(int np) { return imin(14, imax(1, Simd::kAccumulators / n
 constexpr Index kRowBlock = 48;
 
 // Rows [r0, min(r0 + MR, r_end)) x panels [p0, p0 + NP) of y. Rows past r_end (the end of the
-// row block) repeat the last row (computed, not stored), so the register tile is always full:
-// they belong to the next block, and storing them here would add an accumulating product twice.
+// row block) would repeat the last row (computed, not stored): they belong to the next block, and
+// storing them here would add an accumulating product twice. panel_group gives the rows after the
+// last full tile a tile of their own height, so this is a guard.
 // Only the last panel of y may be partial.
 template <int MR, int NP>
 __attribute__((noinline)) void micro_kernel(const gohome::kernels::GemmArgs& g, Index r0, Index r_end, int p0) {
@@ -68,10 +69,24 @@ __attribute__((noinline)) void micro_kernel(const gohome::kernels::GemmArgs& g, 
   }
 }
 
+// The rows left after the full tiles of a block, in a tile of exactly that height (R = rows): a
+// short batch (the ~10 agents of a target, the attention queries) then computes no repeated rows.
+template <int NP, int R>
+void tail_tile(const gohome::kernels::GemmArgs& g, Index r0, Index r_end, int p0, int rows) {
+  if constexpr (R >= 1) {
+    if (rows == R)
+      micro_kernel<R, NP>(g, r0, r_end, p0);
+    else
+      tail_tile<NP, R - 1>(g, r0, r_end, p0, rows);
+  }
+}
+
 template <int NP>
 void panel_group(const gohome::kernels::GemmArgs& g, Index r_begin, Index r_end, int p0) {
   constexpr int MR = rows_for(NP);
-  for (Index r0 = r_begin; r0 < r_end; r0 += MR) micro_kernel<MR, NP>(g, r0, r_end, p0);
+  Index r0 = r_begin;
+  for (; r0 + MR <= r_end; r0 += MR) micro_kernel<MR, NP>(g, r0, r_end, p0);
+  if (r0 < r_end) tail_tile<NP, MR - 1>(g, r0, r_end, p0, static_cast<int>(r_end - r0));
 }
 
 }  // namespace
