@@ -161,6 +161,7 @@ struct SequenceEncoder {
 
 struct AttentionScratch {
   RowMatrixXf q, k, v;  // (max_q, C), (max_kv, C), (max_kv, C)
+  RowMatrixXf kt;       // (C, max_kv) K transposed
   RowMatrixXf scores;   // (max_q, max_kv)
   RowMatrixXf heads;    // (max_q, C) concatenated head outputs
   RowMatrixXf proj;     // (max_q, C) output projection

@@ -1,5 +1,7 @@
 #include "gohome/layers.hpp"
 
+#include "gohome/kernels/softmax.hpp"
+
 #include "gohome/kernels/gates.hpp"
 
 #include <algorithm>
@@ -329,6 +331,7 @@ void AttentionScratch::reserve(int max_q, int max_kv, int channels) {
   fit(q, max_q, channels);
   fit(k, max_kv, channels);
   fit(v, max_kv, channels);
+  fit(kt, channels, max_kv);
   fit(scores, max_q, max_kv);
   fit(heads, max_q, channels);
   fit(proj, max_q, channels);
@@ -346,6 +349,19 @@ MultiHeadAttention MultiHeadAttention::load(const TensorMap& t, const std::strin
   return a;
 }
 
+namespace {
+// Heads up to this width take the loops of apply() below; wider ones Eigen's products.
+constexpr Index kMaxLoopHeadDim = 64;
+// y[0, n) = a x[0, n) and y[0, n) += a x[0, n): plain loops the compiler vectorises (restrict:
+// the rows never overlap).
+inline void scaled_copy(float* __restrict y, const float* __restrict x, float a, Index n) {
+  for (Index j = 0; j < n; ++j) y[j] = a * x[j];
+}
+inline void add_scaled(float* __restrict y, const float* __restrict x, float a, Index n) {
+  for (Index j = 0; j < n; ++j) y[j] += a * x[j];
+}
+}  // namespace
+
 void MultiHeadAttention::apply(ConstMat xq, ConstMat xkv, const uint8_t* key_valid, OutMat y,
                                AttentionScratch& s) const {
   const Index nq = xq.rows(), nk = xkv.rows(), c = q.out(), d = c / num_heads;
@@ -358,26 +374,40 @@ void MultiHeadAttention::apply(ConstMat xq, ConstMat xkv, const uint8_t* key_val
   k.apply(xkv, K);
   v.apply(xkv, V);
   const float scale = 1.0f / std::sqrt(static_cast<float>(d));
+  // Per head, plain loops over the few queries instead of two Eigen products (each packs its
+  // operands, which costs more than the products at these sizes): the scores of a query as d
+  // passes over the keys of K^T, its output as a sum over the keys in four independent chains.
+  const bool loops = d <= kMaxLoopHeadDim;
+  auto KT = s.kt.topLeftCorner(c, nk);
+  if (loops) KT = K.transpose();
   for (Index h = 0; h < num_heads; ++h) {
     auto S = s.scores.topLeftCorner(nq, nk);
-    matmul_nt(Q.middleCols(h * d, d), K.middleCols(h * d, d), S);
-    for (Index i = 0; i < nq; ++i) {
-      float* row = &S(i, 0);
-      float top = -std::numeric_limits<float>::infinity();
-      for (Index j = 0; j < nk; ++j) {
-        row[j] *= scale;
-        if (!key_valid || key_valid[j]) top = std::max(top, row[j]);
+    if (loops) {
+      for (Index i = 0; i < nq; ++i) {
+        const float* qi = &Q(i, h * d);
+        float* row = &S(i, 0);
+        scaled_copy(row, &KT(h * d, 0), qi[0], nk);
+        for (Index t = 1; t < d; ++t) add_scaled(row, &KT(h * d + t, 0), qi[t], nk);
       }
-      float sum = 0.0f;
-      for (Index j = 0; j < nk; ++j) {
-        const float e = (!key_valid || key_valid[j]) ? std::exp(row[j] - top) : 0.0f;
-        row[j] = e;
-        sum += e;
-      }
-      const float inv = sum > 0.0f ? 1.0f / sum : 0.0f;
-      for (Index j = 0; j < nk; ++j) row[j] *= inv;
+    } else {
+      matmul_nt(Q.middleCols(h * d, d), K.middleCols(h * d, d), S);
     }
-    matmul_nn(S, V.middleCols(h * d, d), heads.middleCols(h * d, d));
+    kernels::softmax_rows({S.data(), S.outerStride(), nq, nk, scale, key_valid});
+    if (!loops) {
+      matmul_nn(S, V.middleCols(h * d, d), heads.middleCols(h * d, d));
+      continue;
+    }
+    for (Index i = 0; i < nq; ++i) {
+      const float* p = &S(i, 0);
+      float acc[4][kMaxLoopHeadDim];
+      for (auto& a : acc) std::fill_n(a, d, 0.0f);
+      Index j = 0;
+      for (; j + 4 <= nk; j += 4)
+        for (int u = 0; u < 4; ++u) add_scaled(acc[u], &V(j + u, h * d), p[j + u], d);
+      for (; j < nk; ++j) add_scaled(acc[0], &V(j, h * d), p[j], d);
+      float* out = &heads(i, h * d);
+      for (Index t = 0; t < d; ++t) out[t] = (acc[0][t] + acc[1][t]) + (acc[2][t] + acc[3][t]);
+    }
   }
   auto proj = s.proj.topLeftCorner(nq, c);
   out.apply(heads, proj);

@@ -2,6 +2,7 @@
 #include "gohome/kernels/gemm.hpp"
 #include "gohome/kernels/cell_head.hpp"
 #include "gohome/kernels/gates.hpp"
+#include "gohome/kernels/softmax.hpp"
 
 #include <cstdlib>
 #include <algorithm>
@@ -158,6 +159,15 @@ void cell_head(const CellHeadWeights& w, const CellHeadArgs& args) {
     case Isa::Avx512: cell_head_avx512(args); break;
     case Isa::Avx2Fma: cell_head_avx2(args); break;
     default: cell_head_generic(args); break;
+  }
+}
+
+void softmax_rows(const SoftmaxArgs& args) {
+  if (args.rows <= 0 || args.cols <= 0) return;
+  switch (active_isa()) {
+    case Isa::Avx512: softmax_rows_avx512(args); break;
+    case Isa::Avx2Fma: softmax_rows_avx2(args); break;
+    default: softmax_rows_generic(args); break;
   }
 }
 

@@ -2,6 +2,7 @@
 // only where the CPU has both (gemm.cpp).
 #include "gohome/kernels/cell_head.hpp"
 #include "gohome/kernels/gates.hpp"
+#include "gohome/kernels/softmax.hpp"
 #include "gohome/kernels/gemm.hpp"
 
 #if defined(__x86_64__) || defined(__i386__)
@@ -40,6 +41,9 @@ struct Simd {
 #define GOHOME_CELL_HEAD_ENTRY cell_head_avx2
 #include "cell_head.inc"
 
+#define GOHOME_SOFTMAX_ENTRY softmax_rows_avx2
+#include "softmax.inc"
+
 #else
 #include "gohome/errors.hpp"
 void gohome::kernels::gemm_avx2(const GemmArgs&) {
@@ -50,5 +54,8 @@ void gohome::kernels::gru_gates_avx2(const GruGatesArgs&) {
 }
 void gohome::kernels::cell_head_avx2(const CellHeadArgs&) {
   throw ConfigError("cell_head_avx2: not built for this architecture");
+}
+void gohome::kernels::softmax_rows_avx2(const SoftmaxArgs&) {
+  throw ConfigError("softmax_rows_avx2: not built for this architecture");
 }
 #endif

@@ -2,6 +2,7 @@
 // only; called only where the CPU has them (gemm.cpp).
 #include "gohome/kernels/cell_head.hpp"
 #include "gohome/kernels/gates.hpp"
+#include "gohome/kernels/softmax.hpp"
 #include "gohome/kernels/gemm.hpp"
 
 #if defined(__x86_64__) || defined(__i386__)
@@ -38,6 +39,9 @@ struct Simd {
 #define GOHOME_CELL_HEAD_ENTRY cell_head_avx512
 #include "cell_head.inc"
 
+#define GOHOME_SOFTMAX_ENTRY softmax_rows_avx512
+#include "softmax.inc"
+
 #else
 #include "gohome/errors.hpp"
 void gohome::kernels::gemm_avx512(const GemmArgs&) {
@@ -48,5 +52,8 @@ void gohome::kernels::gru_gates_avx512(const GruGatesArgs&) {
 }
 void gohome::kernels::cell_head_avx512(const CellHeadArgs&) {
   throw ConfigError("cell_head_avx512: not built for this architecture");
+}
+void gohome::kernels::softmax_rows_avx512(const SoftmaxArgs&) {
+  throw ConfigError("softmax_rows_avx512: not built for this architecture");
 }
 #endif

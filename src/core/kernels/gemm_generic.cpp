@@ -4,6 +4,7 @@
 
 #include "gohome/kernels/cell_head.hpp"
 #include "gohome/kernels/gates.hpp"
+#include "gohome/kernels/softmax.hpp"
 #include "gohome/kernels/gemm.hpp"
 
 namespace {
@@ -34,3 +35,6 @@ struct Simd {
 
 #define GOHOME_CELL_HEAD_ENTRY cell_head_generic
 #include "cell_head.inc"
+
+#define GOHOME_SOFTMAX_ENTRY softmax_rows_generic
+#include "softmax.inc"
