@@ -1,8 +1,7 @@
 #include "gohome/layers.hpp"
 
-#include "gohome/kernels/softmax.hpp"
-
 #include "gohome/kernels/gates.hpp"
+#include "gohome/kernels/softmax.hpp"
 
 #include <algorithm>
 #include <cmath>

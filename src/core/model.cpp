@@ -325,8 +325,9 @@ void Model::rank(const Features& f, Workspace& ws, const RowMatrixXf* piece_enco
 namespace {
 
 // Step 10 of heatmap(): Rf[i, a, b] = ReLU(long_i[a] + lat_i[b]) for the k top lanes, written to
-// cell_feats and to the first Rc columns of the cell head's input at once. Rc = 8 (the default)
-// as a compile-time width so that the channel loop is one vector operation.
+// cell_feats and, for the layer path of the cell head (kToCellIn), to the first Rc columns of its
+// input at once. Rc = 8 (the default) as a compile-time width so that the channel loop is one
+// vector operation.
 template <int kFixedRc, bool kToCellIn>
 void raster_features(const RowMatrixXf& rlong, const RowMatrixXf& rlat, int k, int h, int w, int Rc,
                      RowMatrixXf& cell_feats, RowMatrixXf& cell_in) {

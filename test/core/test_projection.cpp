@@ -3,6 +3,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
+#include <map>
 #include <new>
 #include <random>
 #include <set>
@@ -313,5 +314,53 @@ TEST(Projection, PixelIndexEqualsTheDivisionFormulaAtEveryResolution) {
       EXPECT_EQ(g.index(bad, 0.0), -1);
       EXPECT_EQ(g.index(0.0, bad), -1);
     }
+  }
+}
+
+// scatter_add with cell slots, for 8 and 16 channels (one vector a cell) and a width without a fixed
+// path, against sums kept in a std::map: every cell's slot is its pixel's, each slot names its
+// pixel, cells outside the image get -1, and the means, counts and ascending touched list follow.
+TEST(Projection, ScatterWithCellSlotsMatchesAMapReference) {
+  std::mt19937 rng(23);
+  const int num_pixels = 500;
+  std::uniform_int_distribution<int> pick(-20, num_pixels + 20);  // some outside on both sides
+  for (const int channels : {8, 16, 3}) {
+    const int n = 900, stride = channels + 2;
+    std::vector<int32_t> pixel(n);
+    for (auto& p : pixel) p = pick(rng) % 200 * 3 - 40;  // clustered: many cells share a pixel
+    std::vector<float> values(static_cast<size_t>(n) * stride);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    for (float& v : values) v = u(rng);
+    std::map<int, std::vector<double>> sum;
+    std::map<int, int> count;
+    for (int i = 0; i < n; ++i) {
+      if (pixel[i] < 0 || pixel[i] >= num_pixels) continue;
+      auto& s = sum[pixel[i]];
+      s.resize(channels, 0.0);
+      for (int c = 0; c < channels; ++c) s[c] += values[static_cast<size_t>(i) * stride + c];
+      ++count[pixel[i]];
+    }
+    SparseImage img;
+    img.reset(num_pixels, channels);
+    std::vector<int32_t> slot(n, 12345);
+    img.scatter_add(pixel.data(), values.data(), n, stride, slot.data());
+    ASSERT_EQ(img.num_slots(), static_cast<int>(sum.size()));
+    for (int i = 0; i < n; ++i) {
+      if (pixel[i] < 0 || pixel[i] >= num_pixels) {
+        EXPECT_EQ(slot[i], -1) << "cell " << i << " at pixel " << pixel[i];
+        continue;
+      }
+      ASSERT_EQ(slot[i], img.slot(pixel[i]));
+      EXPECT_EQ(img.slot_pixel(slot[i]), pixel[i]);
+    }
+    img.finalize_mean();
+    std::vector<int> want_touched;
+    for (const auto& [p, s] : sum) {
+      want_touched.push_back(p);
+      ASSERT_EQ(img.count(p), static_cast<float>(count[p]));
+      for (int c = 0; c < channels; ++c) EXPECT_NEAR(img.at(p)[c], s[c] / count[p], 1e-5) << channels;
+      EXPECT_EQ(img.slot_pixel(img.slot(p)), p);  // kept through the sort of touched()
+    }
+    EXPECT_EQ(img.touched(), want_touched);
   }
 }
