@@ -15,10 +15,10 @@ class SparseImage {
   // For each cell i with pixel[i] >= 0: accumulates values[i*stride .. +channels) and a count.
   // Cells with pixel -1 (or any index outside [0, num_pixels)) are dropped. May be called several
   // times before finalize_mean().
-  void scatter_add(const int32_t* pixel, const float* values, int n, int stride);
-  // The same, and cell_slot[i] = the slot of cell i's pixel (-1 for a dropped cell), so that later
-  // passes over the cells read their pixel's row without looking the pixel up again.
-  void scatter_add(const int32_t* pixel, const float* values, int n, int stride, int32_t* cell_slot);
+  // With cell_slot, also cell_slot[i] = the slot of cell i's pixel (-1 for a dropped cell), so that
+  // later passes over the cells read their pixel's row without looking the pixel up again.
+  void scatter_add(const int32_t* pixel, const float* values, int n, int stride,
+                   int32_t* cell_slot = nullptr);
   // Divides every touched pixel by its count and sorts touched() ascending. Once per reset().
   void finalize_mean();
   // For each cell: copies its pixel's channels to out[i*stride ..]; zeros for pixel -1.

@@ -352,14 +352,14 @@ void raster_features(const RowMatrixXf& rlong, const RowMatrixXf& rlat, int k, i
 }
 
 // Step 11: the image connection. The mean R_features of each pixel and its cell count go through
-// image_proj and ReLU (I2). Without cell_slot, I2 is gathered back to columns [Rc, 2Rc) of each
-// cell's row of cell_in; with it, I2 stays in the image's slots and cell_slot[i] names cell i's.
-// s.image keeps the pixels' cell counts and touched list for step 13.
+// image_proj and ReLU (I2), which stays in the image's slots; s.cell_slot[i] names cell i's slot.
+// gather (the layer path of the cell head) also copies I2 to columns [Rc, 2Rc) of each cell's row
+// of cell_in. s.image keeps the pixels' cell counts and touched list for step 13.
 void image_connection(const int32_t* pixel, int n, int image_pixels, int Rc, const nn::Linear& proj,
-                      const RowMatrixXf& cell_feats, Workspace::Scratch& s, int32_t* cell_slot = nullptr) {
+                      const RowMatrixXf& cell_feats, Workspace::Scratch& s, bool gather) {
   using ConstRcVec = Eigen::Map<const Eigen::RowVectorXf>;
   s.image.reset(image_pixels, Rc);
-  s.image.scatter_add(pixel, cell_feats.data(), n, Rc, cell_slot);
+  s.image.scatter_add(pixel, cell_feats.data(), n, Rc, s.cell_slot.data());
   s.image.finalize_mean();
   // Pixel rows in the image's slot order: its storage is contiguous in that order.
   const int T = s.image.num_slots();
@@ -370,23 +370,12 @@ void image_connection(const int32_t* pixel, int n, int image_pixels, int Rc, con
   // I2 replaces the means in the image's storage (slot-major rows of Rc).
   Eigen::Map<RowMatrixXf> image_rows(s.image.slot_data(0), T, Rc);
   proj.apply(s.pixel_in.topRows(T), image_rows, /*relu=*/true);
-  if (!cell_slot) s.image.gather(pixel, n, s.cell_in.data() + Rc, static_cast<int>(s.cell_in.cols()));
+  if (gather) s.image.gather(pixel, n, s.cell_in.data() + Rc, static_cast<int>(s.cell_in.cols()));
 }
 
-// Step 13: the heatmap is the mean cell probability per pixel, over the cells and pixels of
-// step 11, whose touched list and counts serve again.
-void mean_per_pixel(const int32_t* pixel, int n, const RowMatrixXf& cell_prob, const SparseImage& image,
-                    Heatmap& heatmap) {
-  float* values = heatmap.values.data();
-  for (int i = 0; i < n; ++i)
-    if (pixel[i] >= 0) values[pixel[i]] += cell_prob(i, 0);
-  const auto& touched = image.touched();  // ascending
-  for (int p : touched) values[p] *= 1.0f / image.count(p);
-  heatmap.support.assign(touched.begin(), touched.end());
-}
-
-// Step 13 from the cells' slots (the cell-head kernel's path): the sums gather per slot, in cell
-// order as above, and each touched pixel is written once.
+// Step 13: the heatmap is the mean cell probability per pixel, over the cells and slots of step 11
+// (whose touched list and counts serve again): the sums gather per slot in cell order, and each
+// touched pixel is written once.
 void mean_per_slot(const int32_t* cell_slot, int n, const RowMatrixXf& cell_prob, const SparseImage& image,
                    std::vector<float>& slot_prob, Heatmap& heatmap) {
   const int T = image.num_slots();
@@ -424,44 +413,40 @@ void Model::heatmap(const RasterCells& cells, Workspace& ws) const {
   auto rlat = s.raster_lat.topRows(k);
   m.raster_long.apply(top_enc, rlong);
   m.raster_lat.apply(top_enc, rlat);
+  // The cell-head kernel reads each cell's inputs where they lie; the layer path assembles cell_in.
+  const bool layers = m.cell_head.empty();
+  if (Rc == 8)
+    layers ? raster_features<8, true>(s.raster_long, s.raster_lat, k, h, w, Rc, ws.cell_feats, s.cell_in)
+           : raster_features<8, false>(s.raster_long, s.raster_lat, k, h, w, Rc, ws.cell_feats, s.cell_in);
+  else
+    layers ? raster_features<0, true>(s.raster_long, s.raster_lat, k, h, w, Rc, ws.cell_feats, s.cell_in)
+           : raster_features<0, false>(s.raster_long, s.raster_lat, k, h, w, Rc, ws.cell_feats, s.cell_in);
+
+  // 11. image connection
   const int32_t* pixel = cells.pixel.data();
-  const int image_pixels = m.geometry.rows * m.geometry.cols;
-  if (!m.cell_head.empty()) {
-    // 10-13 with the cell-head kernel: each cell's pixel is looked up once (its slot), and the
-    // head's input and hidden rows never leave the registers.
-    if (Rc == 8)
-      raster_features<8, false>(s.raster_long, s.raster_lat, k, h, w, Rc, ws.cell_feats, s.cell_in);
-    else
-      raster_features<0, false>(s.raster_long, s.raster_lat, k, h, w, Rc, ws.cell_feats, s.cell_in);
-    int32_t* slot = s.cell_slot.data();
-    image_connection(pixel, n, image_pixels, Rc, m.image_proj, ws.cell_feats, s, slot);
+  image_connection(pixel, n, m.geometry.rows * m.geometry.cols, Rc, m.image_proj, ws.cell_feats, s,
+                   /*gather=*/layers);
+
+  // 12. cell head on [Rf, I2 at the cell's pixel, cell_geom]
+  if (layers) {
+    auto cell_in = s.cell_in.topRows(n);
+    cell_in.rightCols(kCellGeomDim) = cells.geom.topRows(n);
+    auto hidden = s.cell_hidden.topRows(n);
+    m.cell_hidden.apply(cell_in, hidden, /*relu=*/true);
+    auto prob = ws.cell_prob.topRows(n);
+    m.cell_out.apply(hidden, prob);
+    nn::sigmoid(prob);
+  } else {
+    // The head's input and hidden rows never leave the registers.
     const kernels::CellHeadArgs args{ws.cell_feats.data(), Rc, cells.geom.data(), cells.geom.cols(),
-                                     slot, s.image.slot_data(0), Rc, m.cell_head.data(),
+                                     s.cell_slot.data(), s.image.slot_data(0), Rc, m.cell_head.data(),
                                      m.cell_head.hidden_padded(), m.cell_head.b_out(), ws.cell_prob.data(),
                                      n, Rc, kCellGeomDim};
     kernels::cell_head(m.cell_head, args);
-    mean_per_slot(slot, n, ws.cell_prob, s.image, s.slot_prob, ws.heatmap);
-    return;
   }
-  if (Rc == 8)
-    raster_features<8, true>(s.raster_long, s.raster_lat, k, h, w, Rc, ws.cell_feats, s.cell_in);
-  else
-    raster_features<0, true>(s.raster_long, s.raster_lat, k, h, w, Rc, ws.cell_feats, s.cell_in);
-
-  // 11. image connection
-  image_connection(pixel, n, image_pixels, Rc, m.image_proj, ws.cell_feats, s);
-
-  // 12. cell head on [Rf, I2 at the cell's pixel, cell_geom]
-  auto cell_in = s.cell_in.topRows(n);
-  cell_in.rightCols(kCellGeomDim) = cells.geom.topRows(n);
-  auto hidden = s.cell_hidden.topRows(n);
-  m.cell_hidden.apply(cell_in, hidden, /*relu=*/true);
-  auto prob = ws.cell_prob.topRows(n);
-  m.cell_out.apply(hidden, prob);
-  nn::sigmoid(prob);
 
   // 13. heatmap
-  mean_per_pixel(pixel, n, ws.cell_prob, s.image, ws.heatmap);
+  mean_per_slot(s.cell_slot.data(), n, ws.cell_prob, s.image, s.slot_prob, ws.heatmap);
 }
 
 void Model::complete(const Features& f, const std::vector<EndPoint>& ends, int n,

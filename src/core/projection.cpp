@@ -68,10 +68,6 @@ float* SparseImage::at(int p) {
   return zeros_.data();
 }
 
-void SparseImage::scatter_add(const int32_t* pixel, const float* values, int n, int stride) {
-  scatter_add(pixel, values, n, stride, nullptr);
-}
-
 void SparseImage::scatter_add(const int32_t* pixel, const float* values, int n, int stride,
                               int32_t* cell_slot) {
   with_channels(channels_, [&](auto fixed) {

@@ -86,6 +86,19 @@ const char* build_level() {
 #endif
 }
 
+namespace {
+// The kernel of the active instruction set, of the three of one operation.
+template <typename Args>
+void run_active(void (*generic)(const Args&), void (*avx2)(const Args&), void (*avx512)(const Args&),
+                const Args& args) {
+  switch (active_isa()) {
+    case Isa::Avx512: avx512(args); break;
+    case Isa::Avx2Fma: avx2(args); break;
+    default: generic(args); break;
+  }
+}
+}  // namespace
+
 PackedMatrix::PackedMatrix(const float* w, int n, int k, std::ptrdiff_t ldw, int width)
     : rows_(n), depth_(k), width_(width > 0 ? width : panel_width()) {
   if (width_ != 4 && width_ != 8 && width_ != 16)
@@ -112,11 +125,7 @@ void gemm(const float* a, std::ptrdiff_t lda, std::ptrdiff_t m, const PackedMatr
   if (w.width() != width_of(isa))
     throw ConfigError("gemm: weights packed for panel width " + std::to_string(w.width()) +
                       ", the " + isa_name(isa) + " kernel reads " + std::to_string(width_of(isa)));
-  switch (isa) {
-    case Isa::Avx512: gemm_avx512(g); break;
-    case Isa::Avx2Fma: gemm_avx2(g); break;
-    default: gemm_generic(g); break;
-  }
+  run_active(gemm_generic, gemm_avx2, gemm_avx512, g);
 }
 
 CellHeadWeights::CellHeadWeights(const float* w_hidden, const float* b_hidden, const float* w_out,
@@ -155,29 +164,17 @@ void cell_head(const CellHeadWeights& w, const CellHeadArgs& args) {
                       std::to_string(width_of(isa)) + ", " + std::to_string(args.feat_dim) +
                       " + " + std::to_string(args.feat_dim) + " + " + std::to_string(args.geom_dim) +
                       " inputs (feature rows of at most " + std::to_string(kCellHeadMaxFeatDim) + ")");
-  switch (isa) {
-    case Isa::Avx512: cell_head_avx512(args); break;
-    case Isa::Avx2Fma: cell_head_avx2(args); break;
-    default: cell_head_generic(args); break;
-  }
+  run_active(cell_head_generic, cell_head_avx2, cell_head_avx512, args);
 }
 
 void softmax_rows(const SoftmaxArgs& args) {
   if (args.rows <= 0 || args.cols <= 0) return;
-  switch (active_isa()) {
-    case Isa::Avx512: softmax_rows_avx512(args); break;
-    case Isa::Avx2Fma: softmax_rows_avx2(args); break;
-    default: softmax_rows_generic(args); break;
-  }
+  run_active(softmax_rows_generic, softmax_rows_avx2, softmax_rows_avx512, args);
 }
 
 void gru_gates(const GruGatesArgs& args) {
   if (args.rows == 0 || args.channels == 0) return;
-  switch (active_isa()) {
-    case Isa::Avx512: gru_gates_avx512(args); break;
-    case Isa::Avx2Fma: gru_gates_avx2(args); break;
-    default: gru_gates_generic(args); break;
-  }
+  run_active(gru_gates_generic, gru_gates_avx2, gru_gates_avx512, args);
 }
 
 }  // namespace gohome::kernels
